@@ -1,0 +1,111 @@
+//! What the orchestrator tells an agent: once at launch ([`AgentSpec`],
+//! written to the agent's stdin) and then once per step ([`Command`]).
+
+use serde::{Deserialize, Serialize};
+
+use crate::sensor::SensorSpec;
+use crate::{AgentId, GridSpec, Header, Pose, Step, SwarmId, Vec2};
+
+/// Which distributed estimator an agent runs. Every agent of a swarm runs
+/// the same list, so their buffers can be matched by kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum EstimatorKind {
+    /// Latest-In-and-Full-Out with the grid filter (DBF.md section 3).
+    Lifo,
+}
+
+impl EstimatorKind {
+    pub const ALL: [EstimatorKind; 1] = [EstimatorKind::Lifo];
+
+    /// The name in configs, `estimates.csv` and `pdf/`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            EstimatorKind::Lifo => "lifo",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+/// The filters' model of how a target moves from one step to the next:
+/// `x(k+1) = x(k) + drift + w`, `w ~ N(0, sigma^2 I)`. A static target has
+/// zero drift and zero sigma, which makes prediction the identity.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TargetModel {
+    pub drift: Vec2,
+    pub sigma: f64,
+}
+
+impl TargetModel {
+    pub const STATIC: TargetModel = TargetModel { drift: Vec2::new(0.0, 0.0), sigma: 0.0 };
+
+    pub fn is_static(&self) -> bool {
+        self.drift == Vec2::default() && self.sigma == 0.0
+    }
+}
+
+/// Capacities the transport must be built with; all processes of a run use
+/// the same values because the service creator fixes them (see
+/// `shared/notes`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TransportLimits {
+    /// Upper bound on one encoded message, bytes.
+    pub max_message_bytes: u32,
+    /// Samples a subscriber can hold before the oldest is overwritten.
+    pub subscriber_buffer: u32,
+}
+
+/// Everything an agent needs to know before step 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentSpec {
+    pub swarm: SwarmId,
+    pub agent: AgentId,
+    /// Seeds the agent's own RNG together with `agent`.
+    pub seed: u64,
+    pub steps: Step,
+    pub grid: GridSpec,
+    /// The sensor of every robot, indexed by agent id (the agent's own
+    /// included): a robot fuses others' readings with their models.
+    pub sensors: Vec<SensorSpec>,
+    /// One model per target, indexed by target id.
+    pub targets: Vec<TargetModel>,
+    pub estimators: Vec<EstimatorKind>,
+    pub limits: TransportLimits,
+}
+
+impl AgentSpec {
+    pub fn n_agents(&self) -> usize {
+        self.sensors.len()
+    }
+}
+
+/// One step's instructions, on the agent's own command service.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Command {
+    Tick(Tick),
+    /// Finish cleanly: close ports and exit 0.
+    Shutdown(Header),
+}
+
+/// Start step `header.step`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Tick {
+    pub header: Header,
+    /// The agent's true pose for this step's sensing.
+    pub pose: Pose,
+    /// True target positions, indexed by target id; only the sensor model
+    /// reads them.
+    pub truth: Vec<Vec2>,
+    /// Senders whose link to this agent was up at the previous step: their
+    /// messages of that step are accepted, all others dropped.
+    pub links_in: Vec<AgentId>,
+    /// Agents this agent's message of this step will reach.
+    pub links_out: Vec<AgentId>,
+    /// Send the full PDFs back in this step's report (for `pdf/`).
+    pub want_pdf: bool,
+}
+
+impl crate::Message for Command {}
+impl crate::Message for AgentSpec {}

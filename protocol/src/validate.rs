@@ -1,0 +1,168 @@
+//! Checks that a decoded message makes sense for this swarm. A message that
+//! fails here is dropped and counted; it never reaches a filter.
+
+use crate::agent_to_agent::{AgentMessage, Pair, Payload};
+use crate::agent_to_orchestrator::{Report, Upward};
+use crate::orchestrator_to_agent::{Command, Tick};
+use crate::{Header, Step, SwarmId};
+
+/// What a receiver knows about its swarm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Context {
+    pub swarm: SwarmId,
+    pub n_agents: usize,
+    pub n_targets: usize,
+    /// Cells of the grid: the length every PDF must have.
+    pub cells: usize,
+    /// The last step of the run; nothing may claim a later one.
+    pub last_step: Step,
+}
+
+/// Why a well-formed message was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Invalid {
+    #[error("message of swarm {0}, not ours")]
+    ForeignSwarm(SwarmId),
+    #[error("sender {found} on a service owned by {owner}")]
+    WrongSender { owner: u16, found: u16 },
+    #[error("step {0} outside the run")]
+    StepOutOfRange(Step),
+    #[error("agent id {0} out of range")]
+    AgentOutOfRange(u16),
+    #[error("target id {0} out of range")]
+    TargetOutOfRange(u16),
+    #[error("non-finite number in {0}")]
+    NonFinite(&'static str),
+    #[error("{what}: {found} entries, at most {max}")]
+    TooMany { what: &'static str, found: usize, max: usize },
+    #[error("PDF of {found} cells, the grid has {expected}")]
+    PdfSize { found: usize, expected: usize },
+    #[error("pair of step {pair} in a message of step {message}")]
+    PairFromFuture { pair: Step, message: Step },
+}
+
+/// Checks the header against the service it arrived on.
+pub fn check_header(h: &Header, ctx: &Context, owner: u16) -> Result<(), Invalid> {
+    if h.swarm != ctx.swarm {
+        return Err(Invalid::ForeignSwarm(h.swarm));
+    }
+    if h.sender != owner {
+        return Err(Invalid::WrongSender { owner, found: h.sender });
+    }
+    if h.step > ctx.last_step {
+        return Err(Invalid::StepOutOfRange(h.step));
+    }
+    Ok(())
+}
+
+fn at_most(what: &'static str, found: usize, max: usize) -> Result<(), Invalid> {
+    if found > max {
+        return Err(Invalid::TooMany { what, found, max });
+    }
+    Ok(())
+}
+
+fn finite(what: &'static str, ok: bool) -> Result<(), Invalid> {
+    if ok {
+        Ok(())
+    } else {
+        Err(Invalid::NonFinite(what))
+    }
+}
+
+fn check_pair(p: &Pair, ctx: &Context, message_step: Step) -> Result<(), Invalid> {
+    if usize::from(p.agent) >= ctx.n_agents {
+        return Err(Invalid::AgentOutOfRange(p.agent));
+    }
+    if p.step == 0 || p.step > message_step {
+        return Err(Invalid::PairFromFuture { pair: p.step, message: message_step });
+    }
+    finite("pair pose", p.pose.is_finite())?;
+    at_most("readings in a pair", p.readings.len(), ctx.n_targets)?;
+    for r in &p.readings {
+        if usize::from(r.target) >= ctx.n_targets {
+            return Err(Invalid::TargetOutOfRange(r.target));
+        }
+        finite("reading", r.reading.is_finite())?;
+    }
+    Ok(())
+}
+
+/// A message that passes [`check_header`] and this is safe to fuse.
+pub fn check_agent_message(m: &AgentMessage, ctx: &Context, owner: u16) -> Result<(), Invalid> {
+    check_header(&m.header, ctx, owner)?;
+    at_most("payloads", m.payloads.len(), crate::orchestrator_to_agent::EstimatorKind::ALL.len())?;
+    for payload in &m.payloads {
+        match payload {
+            Payload::Lifo(pairs) => {
+                at_most("LIFO pairs", pairs.len(), ctx.n_agents)?;
+                for p in pairs {
+                    check_pair(p, ctx, m.header.step)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+pub fn check_tick(t: &Tick, ctx: &Context) -> Result<(), Invalid> {
+    check_header(&t.header, ctx, Header::ORCHESTRATOR)?;
+    finite("pose", t.pose.is_finite())?;
+    at_most("targets", t.truth.len(), ctx.n_targets)?;
+    finite("truth", t.truth.iter().all(|v| v.is_finite()))?;
+    for &a in t.links_in.iter().chain(&t.links_out) {
+        if usize::from(a) >= ctx.n_agents {
+            return Err(Invalid::AgentOutOfRange(a));
+        }
+    }
+    Ok(())
+}
+
+pub fn check_command(c: &Command, ctx: &Context) -> Result<(), Invalid> {
+    match c {
+        Command::Tick(t) => check_tick(t, ctx),
+        Command::Shutdown(h) => check_header(h, ctx, Header::ORCHESTRATOR),
+    }
+}
+
+fn check_report(r: &Report, ctx: &Context, owner: u16) -> Result<(), Invalid> {
+    check_header(&r.header, ctx, owner)?;
+    finite("pose", r.pose.is_finite())?;
+    at_most("readings", r.readings.len(), ctx.n_targets)?;
+    for reading in &r.readings {
+        if usize::from(reading.target) >= ctx.n_targets {
+            return Err(Invalid::TargetOutOfRange(reading.target));
+        }
+        finite("reading", reading.reading.is_finite())?;
+    }
+    at_most(
+        "estimates",
+        r.estimates.len(),
+        ctx.n_targets * crate::orchestrator_to_agent::EstimatorKind::ALL.len(),
+    )?;
+    for e in &r.estimates {
+        if usize::from(e.target) >= ctx.n_targets {
+            return Err(Invalid::TargetOutOfRange(e.target));
+        }
+        let numbers_ok = e.map.is_finite()
+            && e.mean.is_finite()
+            && e.cov.iter().all(|c| c.is_finite())
+            && e.entropy.is_finite()
+            && e.true_cell_mass.is_finite();
+        finite("estimate", numbers_ok)?;
+        if let Some(pdf) = &e.pdf {
+            if pdf.len() != ctx.cells {
+                return Err(Invalid::PdfSize { found: pdf.len(), expected: ctx.cells });
+            }
+            finite("pdf", pdf.iter().all(|p| p.is_finite()))?;
+        }
+    }
+    Ok(())
+}
+
+pub fn check_upward(u: &Upward, ctx: &Context, owner: u16) -> Result<(), Invalid> {
+    match u {
+        Upward::Ready { header, .. } => check_header(header, ctx, owner),
+        Upward::Report(r) => check_report(r, ctx, owner),
+    }
+}
