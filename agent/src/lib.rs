@@ -2,8 +2,14 @@
 //! centralised baseline share the exact same sensor and filter code.
 //!
 //! The estimation layers (`sensor`, `filter`, `dbf`) never see the topology
-//! or the truth: they see readings and what arrived.
+//! or the truth: they see readings and what arrived. `inbox` is where the
+//! link set is enforced; `runtime` is the step loop; `transport` moves bytes.
 
 pub mod dbf;
+pub mod estimator;
 pub mod filter;
+pub mod inbox;
+pub mod process;
+pub mod runtime;
 pub mod sensor;
+pub mod transport;

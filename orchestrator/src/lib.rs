@@ -1,7 +1,15 @@
 //! The swarm orchestrator: scenario, world, links, clock, supervision,
 //! baselines, record and report. The binary `swarm` is a thin CLI over it.
 
+pub mod baseline;
+pub mod bus;
+pub mod clean;
+pub mod clock;
 pub mod config;
 pub mod links;
+pub mod record;
+pub mod run;
 pub mod scenario;
+pub mod score;
+pub mod supervise;
 pub mod world;

@@ -50,3 +50,9 @@ pub fn decode<T: Message>(bytes: &[u8]) -> Result<T, DecodeError> {
     }
     Ok(msg)
 }
+
+/// Bytes `value` takes on the wire inside a message (no version prefix):
+/// what a payload costs a link.
+pub fn encoded_len<T: Serialize + ?Sized>(value: &T) -> usize {
+    postcard::experimental::serialized_size(value).unwrap_or(0)
+}

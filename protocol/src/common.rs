@@ -11,7 +11,7 @@ pub type TargetId = u16;
 
 /// Identifies one run; every service name and every message carries it, so
 /// two swarms on one machine never hear each other.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct SwarmId(pub u64);
 
 impl std::fmt::Display for SwarmId {

@@ -1,0 +1,155 @@
+//! The 1-D transition kernel along one grid axis: how the mass of one cell
+//! spreads over its neighbours in one step of `x + d + N(0, s^2)`, all in
+//! cell units.
+
+use std::f64::consts::SQRT_2;
+
+use super::erf::{erf, normal_interval};
+
+/// Half-width of the Gaussian kernel, in standard deviations. The mass
+/// beyond +-4 s is 6.3e-5; it is cut and the rest rescaled to 1 so that the
+/// kernel moves mass without creating or destroying it.
+const TRUNCATION_SIGMAS: f64 = 4.0;
+
+/// Weights of the integer offsets `first, first + 1, ...`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Kernel {
+    pub(crate) first: i64,
+    pub(crate) weights: Vec<f64>,
+}
+
+impl Kernel {
+    /// The kernel of a shift by `shift` cells with noise `sigma` cells, for
+    /// an axis of `n` cells. Offsets that no cell of the axis could land on
+    /// (|m| >= n) are left out: that mass leaves the field whatever the
+    /// start. Callers pass finite `shift` and finite `sigma >= 0`.
+    ///
+    /// - `sigma > 0`: the `N(shift, sigma^2)` mass of each interval
+    ///   `[m - 0.5, m + 0.5]`, truncated at +-4 sigma.
+    /// - `sigma == 0`: linear interpolation between `floor(shift)` and
+    ///   `floor(shift) + 1`, so a whole-cell shift is a single weight 1.
+    pub(crate) fn new(shift: f64, sigma: f64, n: usize) -> Kernel {
+        let (lo, weights) =
+            if sigma > 0.0 { gaussian(shift, sigma, n) } else { interpolation(shift) };
+        clip(lo, weights, n as f64 - 1.0)
+    }
+
+    /// Spreads `input` along `axis` into `output` (overwritten). Returns
+    /// the mass that left the field.
+    pub(crate) fn apply(&self, input: &[f64], output: &mut [f64], axis: Axis) -> f64 {
+        output.iter_mut().for_each(|o| *o = 0.0);
+        let mut dropped = 0.0;
+        for line in 0..axis.lines {
+            let base = line * axis.line_stride;
+            for i in 0..axis.len {
+                let m = input[base + i * axis.stride];
+                if m == 0.0 {
+                    continue;
+                }
+                for (k, w) in self.weights.iter().enumerate() {
+                    let j = i as i64 + self.first + k as i64;
+                    if (0..axis.len as i64).contains(&j) {
+                        output[base + j as usize * axis.stride] += m * w;
+                    } else {
+                        dropped += m * w;
+                    }
+                }
+            }
+        }
+        dropped
+    }
+}
+
+/// Offsets and weights of the truncated, binned `N(shift, sigma^2)`.
+fn gaussian(shift: f64, sigma: f64, n: usize) -> (f64, Vec<f64>) {
+    let r = TRUNCATION_SIGMAS * sigma;
+    // The cells whose interval meets [shift - r, shift + r]; no further out
+    // than the axis is long, so a huge sigma cannot allocate a huge kernel.
+    let reach = n as f64 - 1.0;
+    let lo = ((shift - r - 0.5).floor() + 1.0).max(-reach - 1.0);
+    let hi = ((shift + r + 0.5).ceil() - 1.0).min(reach + 1.0);
+    let kept = erf(TRUNCATION_SIGMAS / SQRT_2);
+    let mut weights = Vec::new();
+    let mut m = lo;
+    while m <= hi {
+        let a = (m - 0.5).max(shift - r);
+        let b = (m + 0.5).min(shift + r);
+        weights.push(normal_interval((a - shift) / sigma, (b - shift) / sigma) / kept);
+        m += 1.0;
+    }
+    (lo, weights)
+}
+
+/// Offsets and weights of a noiseless shift: linear interpolation between
+/// the two whole-cell shifts around it, a single weight 1 when it is whole.
+fn interpolation(shift: f64) -> (f64, Vec<f64>) {
+    let base = shift.floor();
+    let frac = shift - base;
+    if frac == 0.0 {
+        (base, vec![1.0])
+    } else {
+        (base, vec![1.0 - frac, frac])
+    }
+}
+
+/// Drops the offsets outside `[-reach, reach]`: no cell of the axis can
+/// land there. Done in f64 so that an absurd shift cannot overflow an
+/// integer on the way.
+fn clip(lo: f64, mut weights: Vec<f64>, reach: f64) -> Kernel {
+    let skip = (-reach - lo).max(0.0).min(weights.len() as f64) as usize;
+    weights.drain(..skip);
+    let first = lo + skip as f64;
+    let keep = (reach - first + 1.0).max(0.0).min(weights.len() as f64) as usize;
+    weights.truncate(keep);
+    if weights.is_empty() {
+        return Kernel { first: 0, weights };
+    }
+    Kernel { first: first as i64, weights }
+}
+
+/// One axis of a row-major grid, as [`Kernel::apply`] walks it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Axis {
+    pub(crate) len: usize,
+    pub(crate) stride: usize,
+    pub(crate) lines: usize,
+    pub(crate) line_stride: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn whole_cell_shift_is_one_weight() {
+        assert_eq!(Kernel::new(3.0, 0.0, 10), Kernel { first: 3, weights: vec![1.0] });
+        assert_eq!(Kernel::new(-2.0, 0.0, 10), Kernel { first: -2, weights: vec![1.0] });
+    }
+
+    #[test]
+    fn fractional_shift_interpolates() {
+        let k = Kernel::new(-1.25, 0.0, 10);
+        assert_eq!(k.first, -2);
+        assert_eq!(k.weights, vec![0.25, 0.75]);
+    }
+
+    #[test]
+    fn shift_beyond_the_axis_is_empty() {
+        assert!(Kernel::new(12.0, 0.0, 10).weights.is_empty());
+        assert!(Kernel::new(-9.5, 0.0, 10).weights.len() == 1);
+        assert!(Kernel::new(40.0, 1.0, 10).weights.is_empty());
+    }
+
+    #[test]
+    fn gaussian_kernel_has_unit_mass_and_right_moments() {
+        let k = Kernel::new(0.3, 1.5, 100);
+        let total: f64 = k.weights.iter().sum();
+        assert!((total - 1.0).abs() < 1e-14, "{total}");
+        let offsets = (0..k.weights.len()).map(|i| (k.first + i as i64) as f64);
+        let mean: f64 = offsets.clone().zip(&k.weights).map(|(m, w)| m * w).sum();
+        assert!((mean - 0.3).abs() < 1e-4, "{mean}");
+        // Binned N(0.3, 1.5^2): variance ~ sigma^2 + 1/12, less the cut tails.
+        let var: f64 = offsets.zip(&k.weights).map(|(m, w)| (m - mean).powi(2) * w).sum();
+        assert!((var - (2.25 + 1.0 / 12.0)).abs() < 0.01, "{var}");
+    }
+}

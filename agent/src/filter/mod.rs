@@ -1,0 +1,25 @@
+//! The grid (histogram) filter of DBF.md section 2: the field as a grid of
+//! cells, a PDF as the mass of each cell, Bayes updates by sets of readings
+//! and the one shared prediction step.
+//!
+//! Every estimator in the project (the agents' LIFO filters and the
+//! centralised and consensus baselines) is built from these pieces, so that
+//! differences between estimators come from what they fuse, never from how.
+
+// The modules are public so that callers may name either path
+// (`filter::Grid` or `filter::grid::Grid`); the re-exports below are the
+// short form.
+pub mod erf;
+pub mod error;
+pub mod grid;
+mod kernel;
+pub mod pdf;
+pub mod predict;
+pub mod update;
+
+pub use erf::{erf, erfc, normal_interval};
+pub use error::{Divergence, GridError, PdfError, PredictError};
+pub use grid::Grid;
+pub use pdf::Pdf;
+pub use predict::Predictor;
+pub use update::{update, Observation};

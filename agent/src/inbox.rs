@@ -1,0 +1,164 @@
+//! The receiving side of the links: what arrived is decoded, validated and
+//! gated by the link set here, so the filters only ever see messages that a
+//! real network with that topology would have delivered (DBF.md section 1).
+
+use protocol::agent_to_agent::AgentMessage;
+use protocol::agent_to_orchestrator::Inbox;
+use protocol::orchestrator_to_agent::Tick;
+use protocol::validate::{check_agent_message, Context, Invalid};
+use protocol::{decode, AgentId};
+
+use crate::transport::Arrival;
+
+/// A message that may be fused, with its size on the wire.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Accepted {
+    pub from: AgentId,
+    pub message: AgentMessage,
+    pub bytes: usize,
+}
+
+/// One step's arrivals, sorted.
+#[derive(Debug, Default)]
+pub struct Sorted {
+    pub accepted: Vec<Accepted>,
+    /// Sent at the current step by a peer that started it first: they belong
+    /// to the next step and are looked at again then.
+    pub held: Vec<Arrival>,
+}
+
+/// Sorts one step's arrivals into accepted messages, held ones and counted
+/// drops. Lockstep: a message is accepted only if it was sent at step
+/// `k - 1` over a link that was up then (`tick.links_in`). At most one
+/// message per sender is kept; extra copies count as invalid.
+pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, stats: &mut Inbox) -> Sorted {
+    let expected_step = tick.header.step.saturating_sub(1);
+    let mut accepted: Vec<Accepted> = Vec::new();
+    let mut held = Vec::new();
+    for arrival in arrivals {
+        let message = match decode::<AgentMessage>(&arrival.bytes) {
+            Ok(m) => m,
+            Err(_) => {
+                stats.undecodable += 1;
+                continue;
+            }
+        };
+        if let Err(why) = check_agent_message(&message, ctx, arrival.owner) {
+            match why {
+                Invalid::ForeignSwarm(_) => stats.foreign_swarm += 1,
+                Invalid::WrongSender { .. } => stats.wrong_sender += 1,
+                Invalid::StepOutOfRange(_) => stats.wrong_step += 1,
+                _ => stats.invalid += 1,
+            }
+            continue;
+        }
+        if message.header.step == tick.header.step {
+            held.push(arrival);
+            continue;
+        }
+        if message.header.step != expected_step {
+            stats.wrong_step += 1;
+            continue;
+        }
+        if !tick.links_in.contains(&arrival.owner) {
+            stats.link_down += 1;
+            continue;
+        }
+        if accepted.iter().any(|a| a.from == arrival.owner) {
+            stats.invalid += 1;
+            continue;
+        }
+        stats.accepted += 1;
+        accepted.push(Accepted { from: arrival.owner, message, bytes: arrival.bytes.len() });
+    }
+    accepted.sort_by_key(|a| a.from);
+    Sorted { accepted, held }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::agent_to_agent::{Pair, Payload};
+    use protocol::{encode, Header, Pose, SwarmId};
+
+    const SWARM: SwarmId = SwarmId(7);
+
+    fn ctx() -> Context {
+        Context { swarm: SWARM, n_agents: 3, n_targets: 1, cells: 4, last_step: 10 }
+    }
+
+    fn tick(step: u32, links_in: Vec<AgentId>) -> Tick {
+        Tick {
+            header: Header { swarm: SWARM, sender: Header::ORCHESTRATOR, step },
+            pose: Pose::default(),
+            truth: vec![],
+            links_in,
+            links_out: vec![],
+            want_pdf: false,
+        }
+    }
+
+    fn message(swarm: SwarmId, sender: u16, step: u32, pair_agent: u16) -> Vec<u8> {
+        encode(&AgentMessage {
+            header: Header { swarm, sender, step },
+            payloads: vec![Payload::Lifo(vec![Pair {
+                agent: pair_agent,
+                step: step.max(1),
+                pose: Pose::default(),
+                readings: vec![],
+            }])],
+        })
+    }
+
+    fn arrival(owner: AgentId, bytes: Vec<u8>) -> Arrival {
+        Arrival { owner, bytes }
+    }
+
+    #[test]
+    fn each_kind_of_bad_message_is_counted_and_dropped() {
+        let arrivals = vec![
+            arrival(1, message(SWARM, 1, 4, 1)),          // good
+            arrival(2, message(SWARM, 2, 4, 2)),          // link 2 -> me down
+            arrival(1, vec![0xde, 0xad]),                 // garbage
+            arrival(1, message(SwarmId(8), 1, 4, 1)),     // foreign swarm
+            arrival(1, message(SWARM, 2, 4, 1)),          // wrong sender
+            arrival(1, message(SWARM, 1, 3, 1)),          // stale step
+            arrival(1, message(SWARM, 1, 4, 9)),          // agent id out of range
+            arrival(1, message(SWARM, 1, 4, 1)),          // duplicate
+            arrival(1, message(SWARM, 1, 5, 1)),          // next step's: held
+        ];
+        let mut stats = Inbox::default();
+        let got = sort(arrivals, &tick(5, vec![1]), &ctx(), &mut stats);
+        assert_eq!(got.accepted.len(), 1);
+        assert_eq!(got.accepted[0].from, 1);
+        assert_eq!(got.held.len(), 1);
+        assert_eq!(
+            stats,
+            Inbox {
+                accepted: 1,
+                link_down: 1,
+                undecodable: 1,
+                foreign_swarm: 1,
+                wrong_sender: 1,
+                wrong_step: 1,
+                invalid: 2,
+            }
+        );
+    }
+
+    #[test]
+    fn non_finite_numbers_never_pass() {
+        let bytes = encode(&AgentMessage {
+            header: Header { swarm: SWARM, sender: 1, step: 1 },
+            payloads: vec![Payload::Lifo(vec![Pair {
+                agent: 1,
+                step: 1,
+                pose: Pose { x: f64::NAN, y: 0.0, theta: 0.0 },
+                readings: vec![],
+            }])],
+        });
+        let mut stats = Inbox::default();
+        assert!(sort(vec![arrival(1, bytes)], &tick(2, vec![1]), &ctx(), &mut stats).accepted.is_empty());
+        assert_eq!(stats.invalid, 1);
+    }
+}

@@ -1,0 +1,224 @@
+//! The agent's step loop (Algorithm 2's receive, observe, update, send),
+//! independent of how bytes travel.
+
+use std::time::Duration;
+
+use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading};
+use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
+use protocol::orchestrator_to_agent::{AgentSpec, Command, Tick};
+use protocol::validate::{check_command, Context};
+use protocol::{decode, encode, Header};
+use rand::rngs::StdRng;
+use tracing::{debug, info, info_span, warn};
+
+use crate::estimator::{self, Estimator};
+use crate::filter::grid::Grid;
+use crate::inbox;
+use crate::sensor;
+use crate::transport::{Transport, TransportError, Wake};
+
+/// How often an idle agent checks that its orchestrator is still there.
+const IDLE_CHECK: Duration = Duration::from_secs(1);
+
+/// Why the agent stopped.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Exit {
+    /// The orchestrator said so, or the last step is done.
+    Shutdown,
+    /// SIGTERM/SIGINT.
+    Terminated,
+    /// The orchestrator process disappeared.
+    Orphaned,
+}
+
+pub struct Agent {
+    spec: AgentSpec,
+    grid: Grid,
+    ctx: Context,
+    rng: StdRng,
+    estimators: Vec<Box<dyn Estimator>>,
+    /// Messages that arrived early, for the next step.
+    held: Vec<crate::transport::Arrival>,
+}
+
+/// What one step produced: the message for the neighbours and the report.
+pub struct StepOutput {
+    pub message: Vec<u8>,
+    pub report: Report,
+}
+
+/// Why an agent cannot run the spec it was given.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    #[error("grid: {0}")]
+    Grid(#[from] crate::filter::GridError),
+    #[error("estimator: {0}")]
+    Estimator(#[from] crate::dbf::BuildError),
+    #[error("agent id {agent} in a swarm of {n}")]
+    Id { agent: u16, n: usize },
+}
+
+/// Why a step could not be taken; the agent skips it and says so.
+#[derive(Debug, thiserror::Error)]
+pub enum StepFailure {
+    #[error(transparent)]
+    Filter(#[from] crate::dbf::StepError),
+}
+
+impl Agent {
+    pub fn new(spec: AgentSpec) -> Result<Self, AgentError> {
+        if usize::from(spec.agent) >= spec.n_agents() {
+            return Err(AgentError::Id { agent: spec.agent, n: spec.n_agents() });
+        }
+        let grid = Grid::new(spec.grid)?;
+        let ctx = Context {
+            swarm: spec.swarm,
+            n_agents: spec.n_agents(),
+            n_targets: spec.targets.len(),
+            cells: spec.grid.cells(),
+            last_step: spec.steps,
+        };
+        let rng = sensor::agent_rng(spec.seed, spec.agent);
+        let estimators = spec
+            .estimators
+            .iter()
+            .map(|&k| estimator::build(k, &spec, &grid))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new() })
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    fn header(&self, step: u32) -> Header {
+        Header { swarm: self.spec.swarm, sender: self.spec.agent, step }
+    }
+
+    /// One step: `arrivals` is everything that came in since the last one.
+    pub fn step(&mut self, tick: &Tick, mut arrivals: Vec<crate::transport::Arrival>) -> Result<StepOutput, StepFailure> {
+        let k = tick.header.step;
+        let mut stats = Inbox::default();
+        arrivals.splice(0..0, std::mem::take(&mut self.held));
+        let sorted = inbox::sort(arrivals, tick, &self.ctx, &mut stats);
+        self.held = sorted.held;
+        let accepted = sorted.accepted;
+
+        // Checked in `new`: the own id indexes the sensors.
+        let own_sensor = &self.spec.sensors[usize::from(self.spec.agent)];
+        let readings: Vec<TargetReading> = tick
+            .truth
+            .iter()
+            .enumerate()
+            .filter_map(|(t, &target)| {
+                let target_id = u16::try_from(t).ok()?;
+                let reading = sensor::observe(own_sensor, tick.pose, target, &mut self.rng);
+                Some(TargetReading { target: target_id, reading })
+            })
+            .collect();
+        let own = Pair { agent: self.spec.agent, step: k, pose: tick.pose, readings: readings.clone() };
+
+        let mut payloads = Vec::with_capacity(self.estimators.len());
+        let mut estimates = Vec::new();
+        for est in &mut self.estimators {
+            let kind = est.kind();
+            let received: Vec<&Payload> = accepted
+                .iter()
+                .flat_map(|a| a.message.payloads.iter())
+                .filter(|p| p.kind() == kind)
+                .collect();
+            let recv_bytes: usize = received.iter().map(|p| protocol::codec::encoded_len(*p)).sum();
+            let diverged = est.step(k, &own, &received)?;
+            let payload = est.payload();
+            let cb_bytes = protocol::codec::encoded_len(&payload);
+            let sent_bytes = cb_bytes * tick.links_out.len();
+            for (t, &truth) in tick.truth.iter().enumerate() {
+                let Ok(target) = u16::try_from(t) else { break };
+                let Some(pdf) = est.posterior(target) else { continue };
+                let true_cell_mass = self.grid.cell_of(truth).map_or(0.0, |c| pdf.mass(c));
+                estimates.push(Estimate {
+                    estimator: kind,
+                    target,
+                    map: pdf.map(&self.grid),
+                    mean: pdf.mean(&self.grid),
+                    cov: pdf.covariance(&self.grid),
+                    entropy: pdf.entropy(),
+                    true_cell_mass,
+                    diverged: diverged.get(t).copied().unwrap_or(false),
+                    cb_pairs: saturate(est.cb_pairs()),
+                    cb_bytes: saturate(cb_bytes),
+                    sent_bytes: saturate(sent_bytes),
+                    recv_bytes: saturate(recv_bytes),
+                    pdf: tick.want_pdf.then(|| pdf.as_slice().to_vec()),
+                });
+            }
+            payloads.push(payload);
+        }
+        if estimates.iter().any(|e| e.diverged) {
+            warn!(step = k, "a filter found no cell consistent with its evidence and kept its PDF");
+        }
+        let message = encode(&AgentMessage { header: self.header(k), payloads });
+        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats };
+        Ok(StepOutput { message, report })
+    }
+}
+
+fn saturate(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
+}
+
+/// Why the agent process ended with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Spec(#[from] AgentError),
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+}
+
+/// Announces the agent, then runs steps until told to stop.
+pub fn run(spec: AgentSpec, transport: &mut dyn Transport) -> Result<Exit, RunError> {
+    let mut agent = Agent::new(spec)?;
+    let me = agent.spec.agent;
+    let _span = info_span!("agent", id = me).entered();
+    transport.send_up(&encode(&Upward::Ready { header: agent.header(0), pid: std::process::id() }))?;
+    info!(steps = agent.spec.steps, "ready");
+    let parent = std::os::unix::process::parent_id();
+    loop {
+        let bytes = match transport.next_command(IDLE_CHECK)? {
+            Wake::Command(bytes) => bytes,
+            Wake::Terminate => return Ok(Exit::Terminated),
+            Wake::Idle => {
+                if std::os::unix::process::parent_id() != parent {
+                    warn!("orchestrator gone; exiting");
+                    return Ok(Exit::Orphaned);
+                }
+                continue;
+            }
+        };
+        let command = match decode::<Command>(&bytes) {
+            Ok(c) if check_command(&c, agent.context()).is_ok() => c,
+            _ => {
+                warn!("ignored a malformed command");
+                continue;
+            }
+        };
+        match command {
+            Command::Shutdown(_) => return Ok(Exit::Shutdown),
+            Command::Tick(tick) => {
+                let _step = info_span!("step", k = tick.header.step).entered();
+                let arrivals = transport.drain_peers();
+                let out = match agent.step(&tick, arrivals) {
+                    Ok(out) => out,
+                    Err(e) => {
+                        warn!(step = tick.header.step, "step skipped: {e}");
+                        continue;
+                    }
+                };
+                debug!(bytes = out.message.len(), accepted = out.report.inbox.accepted, "step done");
+                transport.broadcast(&out.message)?;
+                transport.send_up(&encode(&Upward::Report(out.report)))?;
+            }
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! CF, the centralised filter (DBF.md section 5): one grid filter per target
+//! that fuses every robot's reading of step `k` at step `k`, with no links
+//! and no delay. It uses the agents' own filter code and their reported
+//! readings, so it differs from them only in what it is given.
+
+use std::collections::BTreeMap;
+
+use agent::filter::error::{GridError, PredictError};
+use agent::filter::grid::Grid;
+use agent::filter::pdf::Pdf;
+use agent::filter::predict::Predictor;
+use agent::filter::update::{update, Observation};
+use protocol::agent_to_orchestrator::{Estimate, Report};
+use protocol::orchestrator_to_agent::EstimatorKind;
+use protocol::sensor::SensorSpec;
+use protocol::{AgentId, Step};
+
+use crate::scenario::Scenario;
+use crate::world::WorldState;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CfError {
+    #[error("grid: {0}")]
+    Grid(#[from] GridError),
+    #[error("target model: {0}")]
+    Model(#[from] PredictError),
+}
+
+struct Track {
+    pdf: Pdf,
+    predictor: Predictor,
+    diverged: bool,
+}
+
+pub struct Centralised {
+    grid: Grid,
+    sensors: Vec<SensorSpec>,
+    tracks: Vec<Track>,
+    /// Steps whose PDFs go into the record.
+    pdf_steps: Vec<Step>,
+}
+
+impl Centralised {
+    pub fn new(scenario: &Scenario) -> Result<Self, CfError> {
+        let grid = Grid::new(scenario.grid)?;
+        let tracks = scenario
+            .targets
+            .iter()
+            .map(|t| Ok(Track { pdf: Pdf::uniform(&grid), predictor: Predictor::new(&grid, &t.model)?, diverged: false }))
+            .collect::<Result<Vec<_>, CfError>>()?;
+        let mut pdf_steps = scenario.pdf_steps.clone();
+        pdf_steps.push(scenario.steps);
+        Ok(Self { grid, sensors: scenario.sensors(), tracks, pdf_steps })
+    }
+
+    /// Predicts to step `k` and fuses every reading reported for it.
+    pub fn step(&mut self, k: Step, reports: &BTreeMap<AgentId, Report>, state: &WorldState) -> Vec<Estimate> {
+        let want_pdf = self.pdf_steps.contains(&k);
+        let mut out = Vec::with_capacity(self.tracks.len());
+        for (t, track) in self.tracks.iter_mut().enumerate() {
+            let target = u16::try_from(t).unwrap_or(u16::MAX);
+            let mut diverged = track.predictor.predict(&mut track.pdf).is_err();
+            let observations: Vec<Observation<'_>> = reports
+                .iter()
+                .filter_map(|(agent, r)| {
+                    let spec = self.sensors.get(usize::from(*agent))?;
+                    let reading = r.readings.iter().find(|x| x.target == target)?.reading;
+                    Some(Observation { spec, pose: r.pose, reading })
+                })
+                .collect();
+            diverged |= update(&mut track.pdf, &self.grid, &observations).is_err();
+            track.diverged |= diverged;
+            let pdf = &track.pdf;
+            let true_cell_mass = state
+                .targets
+                .get(t)
+                .and_then(|&p| self.grid.cell_of(p))
+                .map_or(0.0, |c| pdf.mass(c));
+            out.push(Estimate {
+                estimator: EstimatorKind::Lifo, // unused for CF: recorded as "cf"
+                target,
+                map: pdf.map(&self.grid),
+                mean: pdf.mean(&self.grid),
+                cov: pdf.covariance(&self.grid),
+                entropy: pdf.entropy(),
+                true_cell_mass,
+                diverged,
+                cb_pairs: 0,
+                cb_bytes: 0,
+                sent_bytes: 0,
+                recv_bytes: 0,
+                pdf: want_pdf.then(|| pdf.as_slice().to_vec()),
+            });
+        }
+        out
+    }
+}

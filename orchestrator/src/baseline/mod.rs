@@ -1,0 +1,3 @@
+//! Baselines that run in the orchestrator, outside the agents.
+
+pub mod cf;

@@ -1,0 +1,141 @@
+//! Stage one: the config file as written. Every table refuses unknown keys
+//! so a typo is an error, not a silently ignored setting. Numbers a user
+//! could get out of range (counts, ids) are read as `i64` so that
+//! validation, not the TOML reader, can say what range they must be in.
+//! Kind-dependent tables (sensor, motion, network) are flat: every key is
+//! optional here and [`super::validate`] says which keys a kind needs and
+//! which it does not take.
+
+use serde::Deserialize;
+
+/// A point or a vector, `[x, y]`.
+pub(crate) type RawPoint = [f64; 2];
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawConfig {
+    pub name: Option<String>,
+    pub run: RawRun,
+    pub field: RawField,
+    pub network: RawNetwork,
+    pub estimation: Option<RawEstimation>,
+    pub record: Option<RawRecord>,
+    /// `[[targets]]`; absence is reported as "at least one target", which
+    /// says more than serde's "missing field".
+    #[serde(default)]
+    pub targets: Vec<RawTarget>,
+    #[serde(default)]
+    pub robots: Vec<RawRobot>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRun {
+    pub steps: i64,
+    pub seed: Option<u64>,
+    pub clock: Option<String>,
+    pub step_timeout_ms: Option<i64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawField {
+    /// `[x_min, x_max]`, metres.
+    pub x: RawPoint,
+    /// `[y_min, y_max]`, metres.
+    pub y: RawPoint,
+    pub nx: i64,
+    pub ny: i64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawNetwork {
+    pub topology: String,
+    /// star
+    pub hub: Option<i64>,
+    /// grid
+    pub cols: Option<i64>,
+    /// random_geometric
+    pub radius: Option<f64>,
+    /// explicit
+    pub links: Option<Vec<[i64; 2]>>,
+    /// explicit
+    pub directed: Option<bool>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawEstimation {
+    pub estimators: Option<Vec<String>>,
+    pub prior: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRecord {
+    pub pdf_steps: Option<Vec<i64>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawTarget {
+    pub motion: RawMotion,
+    pub model: Option<RawModel>,
+}
+
+/// The filters' motion model of a target.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawModel {
+    pub drift: RawPoint,
+    pub sigma: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRobot {
+    pub sensor: RawSensor,
+    pub motion: RawMotion,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSensor {
+    pub kind: String,
+    /// range, bearing
+    pub sigma: Option<f64>,
+    /// range_bearing, linear_fov: 2x2 row-major
+    pub cov: Option<[f64; 4]>,
+    /// binary: 2x2 row-major
+    pub det_cov: Option<[f64; 4]>,
+    /// binary
+    pub peak: Option<f64>,
+    pub max_range: Option<f64>,
+    pub fov: Option<f64>,
+    pub p_detect: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawMotion {
+    pub kind: String,
+    /// static
+    pub at: Option<RawPoint>,
+    /// static robots
+    pub heading: Option<f64>,
+    /// linear, sinusoid
+    pub start: Option<RawPoint>,
+    /// linear, sinusoid
+    pub velocity: Option<RawPoint>,
+    /// circle
+    pub center: Option<RawPoint>,
+    /// circle
+    pub radius: Option<f64>,
+    /// circle, sinusoid: steps per cycle
+    pub period: Option<f64>,
+    /// circle, sinusoid
+    pub phase: Option<f64>,
+    /// sinusoid
+    pub amplitude: Option<f64>,
+}

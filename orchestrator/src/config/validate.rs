@@ -1,0 +1,316 @@
+//! Stage two: from the file as written ([`RawConfig`]) to a [`Scenario`]
+//! with every value checked and every default filled in. The first problem
+//! found is reported, in file order as far as the checks allow.
+
+use std::collections::BTreeSet;
+
+use protocol::orchestrator_to_agent::EstimatorKind;
+use protocol::{AgentId, GridSpec, Step};
+
+use super::check::{self, Checked};
+use super::key::Key;
+use super::motion::{self, Role};
+use super::raw::{RawConfig, RawEstimation, RawField, RawNetwork, RawRecord, RawRun};
+use super::sensor::sensor;
+use super::{Overrides, MAX_CELLS_PER_AXIS, MAX_ROBOTS, MAX_STEPS, MAX_TARGETS};
+use crate::links::Network;
+use crate::scenario::{ClockMode, Prior, RobotSpec, Scenario, TargetSpec};
+
+/// Lockstep's default patience for a step's reports.
+pub const DEFAULT_STEP_TIMEOUT_MS: u64 = 5000;
+/// An hour: past this a "timeout" is a hang.
+const MAX_STEP_TIMEOUT_MS: i64 = 3_600_000;
+
+pub(crate) fn scenario(
+    raw: &RawConfig,
+    file_stem: Option<&str>,
+    over: &Overrides,
+) -> Checked<Scenario> {
+    let top = Key::root();
+    let name = name(&top, raw.name.as_deref(), file_stem)?;
+    let run = run(&top.field("run"), &raw.run, over)?;
+    let grid = field(&top.field("field"), &raw.field)?;
+    let (estimators, prior) = estimation(&top.field("estimation"), raw.estimation.as_ref())?;
+
+    let robots_key = top.field("robots");
+    if raw.robots.is_empty() {
+        return Err(robots_key.problem("at least one robot is required (a [[robots]] table)"));
+    }
+    check_count(&robots_key, raw.robots.len(), MAX_ROBOTS, "robots")?;
+    let mut robots = Vec::with_capacity(raw.robots.len());
+    for (i, r) in raw.robots.iter().enumerate() {
+        let key = robots_key.index(i);
+        let sensor = sensor(&key.field("sensor"), &r.sensor)?;
+        let motion_key = key.field("motion");
+        let motion = motion::motion(&motion_key, &r.motion, Role::Robot)?;
+        motion::inside(&motion_key, &motion, run.steps, &grid)?;
+        robots.push(RobotSpec { sensor, motion });
+    }
+
+    let targets_key = top.field("targets");
+    if raw.targets.is_empty() {
+        return Err(targets_key.problem("at least one target is required (a [[targets]] table)"));
+    }
+    check_count(&targets_key, raw.targets.len(), MAX_TARGETS, "targets")?;
+    let mut targets = Vec::with_capacity(raw.targets.len());
+    for (i, t) in raw.targets.iter().enumerate() {
+        let key = targets_key.index(i);
+        let motion_key = key.field("motion");
+        let path = motion::motion(&motion_key, &t.motion, Role::Target)?;
+        motion::inside(&motion_key, &path, run.steps, &grid)?;
+        let model = motion::model(&key.field("model"), t.model.as_ref(), &path, run.steps)?;
+        targets.push(TargetSpec { motion: path, model });
+    }
+
+    let network = network(&top.field("network"), &raw.network, robots.len())?;
+    let pdf_steps =
+        pdf_steps(&top.field("record"), raw.record.as_ref(), run.steps, over.steps.is_some())?;
+
+    Ok(Scenario {
+        name,
+        seed: run.seed,
+        steps: run.steps,
+        clock: run.clock,
+        step_timeout_ms: run.step_timeout_ms,
+        grid,
+        estimators,
+        robots,
+        targets,
+        network,
+        pdf_steps,
+        prior,
+    })
+}
+
+/// Names end up in folder names and reports: keep them to safe
+/// characters.
+fn name(top: &Key, given: Option<&str>, file_stem: Option<&str>) -> Checked<String> {
+    let key = top.field("name");
+    let ok = |s: &str| {
+        !s.is_empty()
+            && s.len() <= 100
+            && !s.starts_with('.')
+            && s.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    };
+    let rule = "letters, digits, '-', '_' and '.' only, at most 100, not starting with '.'";
+    match (given, file_stem) {
+        (Some(n), _) if ok(n) => Ok(n.to_owned()),
+        (Some(n), _) => Err(key.problem(format!("must be {rule}, got \"{n}\""))),
+        (None, Some(stem)) if ok(stem) => Ok(stem.to_owned()),
+        (None, stem) => Err(key.problem(format!(
+            "is required: the file name {:?} cannot serve as the scenario's name ({rule})",
+            stem.unwrap_or("")
+        ))),
+    }
+}
+
+struct Run {
+    steps: Step,
+    seed: u64,
+    clock: ClockMode,
+    step_timeout_ms: u64,
+}
+
+fn run(key: &Key, raw: &RawRun, over: &Overrides) -> Checked<Run> {
+    let steps = match over.steps {
+        Some(s) => check::int_in(&key.field("steps"), i64::from(s), 1, i64::from(MAX_STEPS))
+            .map_err(|p| p.key.problem(format!("{} (from the command line)", p.reason)))?,
+        None => check::int_in(&key.field("steps"), raw.steps, 1, i64::from(MAX_STEPS))?,
+    };
+    let clock = match raw.clock.as_deref() {
+        None | Some("lockstep") => ClockMode::Lockstep,
+        Some("realtime") => {
+            return Err(key
+                .field("clock")
+                .problem("\"realtime\" is not implemented yet (known: lockstep)"))
+        }
+        Some(other) => {
+            return Err(check::unknown(&key.field("clock"), "clock", other, &["lockstep"]))
+        }
+    };
+    let step_timeout_ms = match raw.step_timeout_ms {
+        None => DEFAULT_STEP_TIMEOUT_MS,
+        Some(ms) => {
+            to_u64(check::int_in(&key.field("step_timeout_ms"), ms, 1, MAX_STEP_TIMEOUT_MS)?)
+        }
+    };
+    Ok(Run {
+        steps: to_u32(steps),
+        seed: over.seed.or(raw.seed).unwrap_or(0),
+        clock,
+        step_timeout_ms,
+    })
+}
+
+fn field(key: &Key, raw: &RawField) -> Checked<GridSpec> {
+    let extent = |name: &str, [lo, hi]: [f64; 2]| -> Checked<()> {
+        let k = key.field(name);
+        check::point(&k, [lo, hi])?;
+        if lo < hi {
+            Ok(())
+        } else {
+            Err(k.problem(format!("must be [min, max] with min < max, got [{lo}, {hi}]")))
+        }
+    };
+    extent("x", raw.x)?;
+    extent("y", raw.y)?;
+    let cap = i64::from(MAX_CELLS_PER_AXIS);
+    let nx = check::int_in(&key.field("nx"), raw.nx, 1, cap)?;
+    let ny = check::int_in(&key.field("ny"), raw.ny, 1, cap)?;
+    Ok(GridSpec {
+        x_min: raw.x[0],
+        x_max: raw.x[1],
+        y_min: raw.y[0],
+        y_max: raw.y[1],
+        nx: to_u32(nx),
+        ny: to_u32(ny),
+    })
+}
+
+fn estimation(key: &Key, raw: Option<&RawEstimation>) -> Checked<(Vec<EstimatorKind>, Prior)> {
+    let known: Vec<&str> = EstimatorKind::ALL.iter().map(EstimatorKind::name).collect();
+    let estimators = match raw.and_then(|r| r.estimators.as_ref()) {
+        None => vec![EstimatorKind::Lifo],
+        Some(names) => {
+            let list_key = key.field("estimators");
+            if names.is_empty() {
+                return Err(list_key.problem(format!(
+                    "must list at least one estimator (known: {})",
+                    known.join(", ")
+                )));
+            }
+            let mut kinds = Vec::with_capacity(names.len());
+            for (i, n) in names.iter().enumerate() {
+                let k = list_key.index(i);
+                let kind = EstimatorKind::from_name(n)
+                    .ok_or_else(|| check::unknown(&k, "estimator", n, &known))?;
+                if kinds.contains(&kind) {
+                    return Err(k.problem(format!("\"{n}\" is listed twice")));
+                }
+                kinds.push(kind);
+            }
+            kinds
+        }
+    };
+    let prior = match raw.and_then(|r| r.prior.as_deref()) {
+        None | Some("uniform") => Prior::Uniform,
+        Some(other) => {
+            return Err(check::unknown(&key.field("prior"), "prior", other, &["uniform"]))
+        }
+    };
+    Ok((estimators, prior))
+}
+
+const TOPOLOGIES: [&str; 7] =
+    ["ring", "line", "star", "complete", "grid", "random_geometric", "explicit"];
+
+fn network(key: &Key, raw: &RawNetwork, n: usize) -> Checked<Network> {
+    let kind = raw.topology.as_str();
+    let what = "topology";
+    let takes: &[&str] = match kind {
+        "ring" | "line" | "complete" => &[],
+        "star" => &["hub"],
+        "grid" => &["cols"],
+        "random_geometric" => &["radius"],
+        "explicit" => &["links", "directed"],
+        _ => return Err(check::unknown(&key.field("topology"), "topology", kind, &TOPOLOGIES)),
+    };
+    check::only(
+        key,
+        what,
+        kind,
+        &[
+            ("hub", raw.hub.is_some()),
+            ("cols", raw.cols.is_some()),
+            ("radius", raw.radius.is_some()),
+            ("links", raw.links.is_some()),
+            ("directed", raw.directed.is_some()),
+        ],
+        takes,
+    )?;
+    // `n >= 1` and `n <= MAX_ROBOTS` were checked with the robots.
+    let last = i64::try_from(n).expect("robot count is capped") - 1;
+    let robot = |k: &Key, v: i64| -> Checked<AgentId> {
+        if (0..=last).contains(&v) {
+            Ok(to_id(v))
+        } else {
+            Err(k.problem(format!("robot {v} does not exist (robots are 0 to {last})")))
+        }
+    };
+    Ok(match kind {
+        "ring" => Network::Ring,
+        "line" => Network::Line,
+        "complete" => Network::Complete,
+        "star" => Network::Star { hub: robot(&key.field("hub"), raw.hub.unwrap_or(0))? },
+        "grid" => {
+            let cols = check::need(key, "cols", what, kind, raw.cols)?;
+            let cols = check::int_in(&key.field("cols"), cols, 1, last + 1)?;
+            Network::Grid { cols: to_id(cols) }
+        }
+        "random_geometric" => {
+            let radius = check::need(key, "radius", what, kind, raw.radius)?;
+            Network::RandomGeometric { radius: check::positive(&key.field("radius"), radius)? }
+        }
+        _ => {
+            let list = check::need(key, "links", what, kind, raw.links.as_ref())?;
+            let directed = raw.directed.unwrap_or(false);
+            let list_key = key.field("links");
+            let mut seen = BTreeSet::new();
+            let mut links = Vec::with_capacity(list.len());
+            for (i, &[a, b]) in list.iter().enumerate() {
+                let k = list_key.index(i);
+                let (a, b) = (robot(&k.index(0), a)?, robot(&k.index(1), b)?);
+                if a == b {
+                    return Err(k.problem(format!("links robot {a} to itself")));
+                }
+                let id = if directed { (a, b) } else { (a.min(b), a.max(b)) };
+                if !seen.insert(id) {
+                    return Err(k.problem(format!("link {a}-{b} is listed twice")));
+                }
+                links.push([a, b]);
+            }
+            Network::Explicit { links, directed }
+        }
+    })
+}
+
+/// With `--steps` given, listed steps past the new end are dropped rather
+/// than refused, so a shorter trial run of a config needs no edit.
+fn pdf_steps(
+    key: &Key,
+    raw: Option<&RawRecord>,
+    steps: Step,
+    steps_overridden: bool,
+) -> Checked<Vec<Step>> {
+    let Some(list) = raw.and_then(|r| r.pdf_steps.as_ref()) else {
+        return Ok(vec![steps]);
+    };
+    let list_key = key.field("pdf_steps");
+    let mut out = BTreeSet::new();
+    for (i, &s) in list.iter().enumerate() {
+        if steps_overridden && s > i64::from(steps) {
+            continue;
+        }
+        out.insert(to_u32(check::int_in(&list_key.index(i), s, 1, i64::from(steps))?));
+    }
+    Ok(out.into_iter().collect())
+}
+
+fn check_count(key: &Key, n: usize, max: usize, what: &str) -> Checked<()> {
+    if n <= max {
+        Ok(())
+    } else {
+        Err(key.problem(format!("{n} {what}; at most {max} are supported")))
+    }
+}
+
+// Conversions of values already range-checked to fit.
+fn to_u32(v: i64) -> u32 {
+    u32::try_from(v).expect("range-checked to fit u32")
+}
+fn to_u64(v: i64) -> u64 {
+    u64::try_from(v).expect("range-checked to be non-negative")
+}
+fn to_id(v: i64) -> AgentId {
+    AgentId::try_from(v).expect("range-checked to be a robot id")
+}

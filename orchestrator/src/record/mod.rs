@@ -1,0 +1,183 @@
+//! The run record of RECORD.md: a contract that tests and outside tools
+//! read. Each step's rows are written and flushed together, so a record cut
+//! short by a crash still parses up to its last complete step.
+
+pub mod npy;
+
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use protocol::agent_to_orchestrator::Estimate;
+use protocol::sensor::Reading;
+use protocol::{Pose, Vec2};
+
+/// Why the record could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {source}")]
+pub struct RecordError {
+    pub path: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+fn at(path: &Path) -> impl FnOnce(std::io::Error) -> RecordError + '_ {
+    move |source| RecordError { path: path.to_owned(), source }
+}
+
+struct Csv {
+    path: PathBuf,
+    out: BufWriter<File>,
+}
+
+impl Csv {
+    fn create(dir: &Path, name: &str, header: &str) -> Result<Self, RecordError> {
+        let path = dir.join(name);
+        let file = File::create(&path).map_err(at(&path))?;
+        let mut out = BufWriter::new(file);
+        writeln!(out, "{header}").map_err(at(&path))?;
+        Ok(Self { path, out })
+    }
+
+    fn row(&mut self, line: std::fmt::Arguments<'_>) -> Result<(), RecordError> {
+        self.out.write_fmt(line).and_then(|()| self.out.write_all(b"\n")).map_err(at(&self.path))
+    }
+
+    fn flush(&mut self) -> Result<(), RecordError> {
+        self.out.flush().map_err(at(&self.path))
+    }
+}
+
+/// The estimator name the centralised baseline is recorded under.
+pub const CF: &str = "cf";
+/// The agent id of the centralised baseline in the record.
+pub const CF_AGENT: i64 = -1;
+
+/// One row of `estimates.csv`.
+pub struct EstimateRow<'a> {
+    pub step: u32,
+    pub agent: i64,
+    pub estimator: &'a str,
+    pub estimate: &'a Estimate,
+    pub error: f64,
+}
+
+pub struct Record {
+    dir: PathBuf,
+    truth: Csv,
+    robots: Csv,
+    topology: Csv,
+    measurements: Csv,
+    estimates: Csv,
+    events: Csv,
+}
+
+pub const ESTIMATES_HEADER: &str = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes,cov_xx,cov_xy,cov_yy,true_mass,diverged";
+
+impl Record {
+    pub fn create(dir: &Path) -> Result<Self, RecordError> {
+        fs::create_dir_all(dir.join("pdf")).map_err(at(dir))?;
+        Ok(Self {
+            dir: dir.to_owned(),
+            truth: Csv::create(dir, "truth.csv", "step,target,x,y")?,
+            robots: Csv::create(dir, "robots.csv", "step,agent,x,y,theta")?,
+            topology: Csv::create(dir, "topology.csv", "step,from,to")?,
+            measurements: Csv::create(dir, "measurements.csv", "step,agent,target,detected,z1,z2")?,
+            estimates: Csv::create(dir, "estimates.csv", ESTIMATES_HEADER)?,
+            events: Csv {
+                path: dir.join("events.jsonl"),
+                out: BufWriter::new(File::create(dir.join("events.jsonl")).map_err(at(dir))?),
+            },
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn write_json(&self, name: &str, value: &serde_json::Value) -> Result<(), RecordError> {
+        let path = self.dir.join(name);
+        let text = serde_json::to_string_pretty(value).unwrap_or_default();
+        // Write then rename, so a reader never sees half a file.
+        let tmp = self.dir.join(format!(".{name}.tmp"));
+        fs::write(&tmp, text + "\n").map_err(at(&tmp))?;
+        fs::rename(&tmp, &path).map_err(at(&path))
+    }
+
+    pub fn truth(&mut self, step: u32, target: usize, p: Vec2) -> Result<(), RecordError> {
+        self.truth.row(format_args!("{step},{target},{},{}", p.x, p.y))
+    }
+
+    pub fn robot(&mut self, step: u32, agent: usize, p: Pose) -> Result<(), RecordError> {
+        self.robots.row(format_args!("{step},{agent},{},{},{}", p.x, p.y, p.theta))
+    }
+
+    pub fn link(&mut self, step: u32, from: u16, to: u16) -> Result<(), RecordError> {
+        self.topology.row(format_args!("{step},{from},{to}"))
+    }
+
+    pub fn measurement(&mut self, step: u32, agent: u16, target: u16, r: &Reading) -> Result<(), RecordError> {
+        match r {
+            Reading::Miss => self.measurements.row(format_args!("{step},{agent},{target},0,,")),
+            Reading::Scalar(z) => self.measurements.row(format_args!("{step},{agent},{target},1,{z},")),
+            Reading::Planar(v) => {
+                self.measurements.row(format_args!("{step},{agent},{target},1,{},{}", v.x, v.y))
+            }
+        }
+    }
+
+    pub fn estimate(&mut self, row: &EstimateRow<'_>) -> Result<(), RecordError> {
+        let e = row.estimate;
+        self.estimates.row(format_args!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            row.step,
+            row.agent,
+            row.estimator,
+            e.target,
+            e.map.x,
+            e.map.y,
+            e.mean.x,
+            e.mean.y,
+            e.entropy,
+            row.error,
+            e.cb_pairs,
+            e.cb_bytes,
+            e.sent_bytes,
+            e.recv_bytes,
+            e.cov[0],
+            e.cov[1],
+            e.cov[3],
+            e.true_cell_mass,
+            u8::from(e.diverged),
+        ))
+    }
+
+    /// Appends one event: `kind` plus the fields of `fields` (an object).
+    pub fn event(&mut self, step: u32, kind: &str, fields: serde_json::Value) -> Result<(), RecordError> {
+        let mut object = serde_json::json!({ "step": step, "event": kind });
+        if let (Some(o), serde_json::Value::Object(extra)) = (object.as_object_mut(), fields) {
+            o.extend(extra);
+        }
+        self.events.row(format_args!("{object}"))?;
+        // Events are rare and matter most when something is going wrong.
+        self.events.flush()
+    }
+
+    /// `pdf/<estimator>/a<agent>_t<target>_k<step>.npy`.
+    pub fn pdf(&self, estimator: &str, agent: i64, target: u16, step: u32, ny: u32, nx: u32, mass: &[f64]) -> Result<(), RecordError> {
+        let dir = self.dir.join("pdf").join(estimator);
+        fs::create_dir_all(&dir).map_err(at(&dir))?;
+        let path = dir.join(format!("a{agent}_t{target}_k{step}.npy"));
+        let mut out = BufWriter::new(File::create(&path).map_err(at(&path))?);
+        npy::write(&mut out, ny as usize, nx as usize, mass).map_err(at(&path))?;
+        out.flush().map_err(at(&path))
+    }
+
+    /// Ends a step: everything written so far reaches the files.
+    pub fn flush_step(&mut self) -> Result<(), RecordError> {
+        for csv in [&mut self.truth, &mut self.robots, &mut self.topology, &mut self.measurements, &mut self.estimates, &mut self.events] {
+            csv.flush()?;
+        }
+        Ok(())
+    }
+}

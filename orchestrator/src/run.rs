@@ -1,0 +1,221 @@
+//! One run of a scenario: the clock thread (iceoryx2, recording) and the
+//! tokio side (spawning, supervision, Ctrl-C), and how they hand over.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use protocol::{encode, AgentId, SwarmId};
+use serde_json::{json, Value};
+use tokio::sync::oneshot;
+
+use crate::bus::Bus;
+use crate::clock::{self, Clock, ClockError};
+use crate::record::{Record, RecordError};
+use crate::scenario::Scenario;
+use crate::supervise::{AgentProgram, Lifecycle, SpawnError, Supervisor};
+
+/// How long agents get to exit after the last step before they are killed.
+const SHUTDOWN_GRACE: Duration = Duration::from_secs(3);
+
+pub struct RunOptions {
+    pub out: PathBuf,
+    /// Steps per second at most; `None` runs as fast as lockstep allows.
+    pub rate: Option<f64>,
+    pub progress: bool,
+}
+
+pub struct RunOutcome {
+    pub dir: PathBuf,
+    pub swarm: SwarmId,
+    pub steps_completed: u32,
+    pub table: String,
+    pub agents_lost: usize,
+    pub stopped_early: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    #[error(transparent)]
+    Clock(#[from] ClockError),
+    #[error(transparent)]
+    Spawn(#[from] SpawnError),
+    #[error("cannot set up the shared-memory transport: {0}")]
+    Transport(String),
+    #[error("centralised filter: {0}")]
+    Baseline(String),
+    #[error("cannot find the agent program: {0}")]
+    Program(std::io::Error),
+    #[error("the clock thread failed: {0}")]
+    Thread(String),
+}
+
+/// A swarm id that no other run on this machine will have: it names every
+/// shared-memory resource of the run. Wall clock and pid are fine here;
+/// nothing in the run's logic depends on the id.
+pub fn new_swarm_id() -> SwarmId {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    let mut z = nanos ^ (u64::from(std::process::id()) << 32);
+    // splitmix64 finaliser: neighbouring inputs give unrelated ids.
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    SwarmId(z ^ (z >> 31))
+}
+
+fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &[u32]) -> Value {
+    let mut v = scenario.record_json();
+    if let Some(o) = v.as_object_mut() {
+        o.insert("version".into(), json!(env!("CARGO_PKG_VERSION")));
+        o.insert("swarm_id".into(), json!(swarm.to_string()));
+        o.insert("agent_program".into(), json!(program.path.display().to_string()));
+        if let Some(Value::Array(agents)) = o.get_mut("agents") {
+            for (a, pid) in agents.iter_mut().zip(pids) {
+                if let Some(a) = a.as_object_mut() {
+                    a.insert("pid".into(), json!(pid));
+                }
+            }
+        }
+    }
+    v
+}
+
+fn progress_bar(steps: u32, show: bool) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(u64::from(steps));
+    if let Ok(style) = ProgressStyle::with_template("{spinner} step {pos}/{len} {wide_bar} {per_sec} eta {eta}") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Runs `scenario` to the end (or until Ctrl-C) and records it in
+/// `opts.out`.
+pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, RunError> {
+    let swarm = new_swarm_id();
+    let n = scenario.n_robots();
+    let limits = clock::limits(n, &scenario);
+    let program = AgentProgram::locate().map_err(RunError::Program)?;
+    let dir = opts.out.clone();
+    let record = Record::create(&dir)?;
+    let log_dir = dir.join("logs");
+    std::fs::create_dir_all(&log_dir).map_err(|source| RecordError { path: log_dir.clone(), source })?;
+    record.write_json("run.json", &run_json(&scenario, swarm, &program, &[]))?;
+
+    let (life_tx, life_rx) = mpsc::channel::<Lifecycle>();
+    let (ready_tx, ready_rx) = oneshot::channel::<Result<(), String>>();
+    let (pids_tx, pids_rx) = mpsc::channel::<Vec<u32>>();
+    let (done_tx, done_rx) = oneshot::channel::<()>();
+    let (reaped_tx, reaped_rx) = mpsc::channel::<()>();
+
+    let clock_scenario = scenario.clone();
+    let clock_program = program.clone();
+    let period = opts.rate.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
+    let progress = progress_bar(scenario.steps, opts.progress);
+    let thread = std::thread::Builder::new()
+        .name("clock".into())
+        .spawn(move || -> Result<(u32, String, usize, bool), RunError> {
+            let scenario = clock_scenario;
+            let bus = match Bus::open(swarm, n, &limits) {
+                Ok(bus) => {
+                    let _ = ready_tx.send(Ok(()));
+                    bus
+                }
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e.to_string()));
+                    return Err(RunError::Transport(e.to_string()));
+                }
+            };
+            let Ok(pids) = pids_rx.recv() else {
+                return Err(RunError::Thread("the supervisor went away before the run".into()));
+            };
+            record.write_json("run.json", &run_json(&scenario, swarm, &clock_program, &pids))?;
+            let started = Instant::now();
+            let mut clock = Clock::new(&scenario, swarm, bus, record, life_rx, period, progress.clone())
+                .map_err(|e| RunError::Baseline(e.to_string()))?;
+            clock.await_ready(&pids)?;
+            let mut outcome = clock.run()?;
+            progress.finish_and_clear();
+            let _ = done_tx.send(());
+            // Children exit (or are killed) now; record how each one ended.
+            let _ = reaped_rx.recv();
+            while let Ok(event) = outcome.life.try_recv() {
+                clock::record_lifecycle(&mut outcome.record, &mut outcome.score, outcome.steps_completed, true, event)?;
+            }
+            let cleaned = outcome.bus.cleanup_dead();
+            if cleaned > 0 {
+                outcome.record.event(outcome.steps_completed, "stale_nodes_removed", json!({ "count": cleaned }))?;
+            }
+            drop(outcome.bus);
+            let leftovers = crate::clean::remove_run(swarm);
+            if leftovers > 0 {
+                tracing::debug!(leftovers, "removed the run's remaining shared-memory files");
+            }
+            let wall = started.elapsed().as_secs_f64();
+            outcome.record.write_json("summary.json", &outcome.score.summary(outcome.steps_completed, wall))?;
+            outcome.record.flush_step()?;
+            Ok((outcome.steps_completed, outcome.score.table(), outcome.score.agents_lost().len(), outcome.stopped_early))
+        })
+        .map_err(|e| RunError::Thread(e.to_string()))?;
+
+    let joined = async {
+        tokio::task::spawn_blocking(move || thread.join())
+            .await
+            .map_err(|e| RunError::Thread(e.to_string()))?
+            .map_err(|_| RunError::Thread("the clock thread panicked".into()))?
+    };
+
+    if let Ok(Err(reason)) | Err(reason) = ready_rx.await.map_err(|e| e.to_string()) {
+        drop(pids_tx);
+        return match joined.await {
+            Err(e) => Err(e),
+            Ok(_) => Err(RunError::Transport(reason)),
+        };
+    }
+
+    let mut supervisor = Supervisor::default();
+    let mut spawned = Ok(());
+    for i in 0..n {
+        let Ok(id) = AgentId::try_from(i) else { break };
+        let spec = encode(&scenario.agent_spec(swarm, id, limits));
+        if let Err(e) = supervisor.spawn(&program, id, spec, &log_dir, life_tx.clone()).await {
+            spawned = Err(e);
+            break;
+        }
+    }
+    if let Err(e) = spawned {
+        supervisor.reap_all(Duration::ZERO).await;
+        drop(pids_tx);
+        let _ = joined.await;
+        return Err(e.into());
+    }
+    let _ = pids_tx.send(supervisor.pids());
+
+    let mut done_rx = done_rx;
+    tokio::select! {
+        _ = &mut done_rx => {}
+        _ = tokio::signal::ctrl_c() => {
+            let _ = life_tx.send(Lifecycle::Stop);
+            let _ = done_rx.await;
+        }
+    }
+    supervisor.reap_all(SHUTDOWN_GRACE).await;
+    drop(life_tx);
+    let _ = reaped_tx.send(());
+    let (steps_completed, table, agents_lost, stopped_early) = joined.await?;
+    Ok(RunOutcome { dir, swarm, steps_completed, table, agents_lost, stopped_early })
+}
+
+/// The default output folder: `runs/<scenario>-<unix seconds>`.
+pub fn default_out(scenario: &Scenario) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    Path::new("runs").join(format!("{}-{secs}", scenario.name))
+}

@@ -1,0 +1,138 @@
+//! Spawning and watching the agent processes (tokio). Each child gets its
+//! spec on stdin and a log file for stderr; a task per child reports its
+//! exit to the clock, whenever and however it happens.
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::sync::mpsc::Sender;
+use std::time::Duration;
+
+use protocol::AgentId;
+use tokio::io::AsyncWriteExt;
+use tokio::process::Command;
+use tokio::sync::oneshot;
+use tokio::task::JoinHandle;
+
+/// What happened to a child process, for the clock to record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Lifecycle {
+    Exited { agent: AgentId, pid: u32, code: Option<i32>, signal: Option<i32> },
+    /// The user asked the run to stop (Ctrl-C).
+    Stop,
+}
+
+/// How agents are started: the `agent` binary beside `swarm`, or, when it
+/// is not there (e.g. after `cargo run --bin swarm`), `swarm` itself in agent
+/// mode - still one process per robot, named `agent` in `ps`.
+#[derive(Debug, Clone)]
+pub struct AgentProgram {
+    pub path: PathBuf,
+    pub args: Vec<String>,
+}
+
+impl AgentProgram {
+    pub fn locate() -> std::io::Result<Self> {
+        if let Some(path) = std::env::var_os("SWARM_AGENT_BIN") {
+            return Ok(Self { path: path.into(), args: vec![] });
+        }
+        let me = std::env::current_exe()?;
+        let sibling = me.with_file_name("agent");
+        if sibling.is_file() {
+            return Ok(Self { path: sibling, args: vec![] });
+        }
+        Ok(Self { path: me, args: vec!["agent".into()] })
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SpawnError {
+    #[error("cannot start agent {agent} ({program}): {source}")]
+    Start { agent: AgentId, program: String, source: std::io::Error },
+    #[error("cannot hand agent {agent} its spec: {source}")]
+    Spec { agent: AgentId, source: std::io::Error },
+    #[error("cannot create the log {path}: {source}")]
+    Log { path: PathBuf, source: std::io::Error },
+}
+
+struct Child {
+    pid: u32,
+    kill: Option<oneshot::Sender<()>>,
+    watch: JoinHandle<()>,
+}
+
+#[derive(Default)]
+pub struct Supervisor {
+    children: Vec<Child>,
+}
+
+impl Supervisor {
+    /// Starts agent `agent`, writes `spec` (encoded) to its stdin, and
+    /// watches it. Returns its pid.
+    pub async fn spawn(
+        &mut self,
+        program: &AgentProgram,
+        agent: AgentId,
+        spec: Vec<u8>,
+        log_dir: &Path,
+        events: Sender<Lifecycle>,
+    ) -> Result<u32, SpawnError> {
+        let log_path = log_dir.join(format!("agent-{agent}.log"));
+        let log = std::fs::File::create(&log_path).map_err(|source| SpawnError::Log { path: log_path.clone(), source })?;
+        let mut cmd = Command::new(&program.path);
+        cmd.args(&program.args)
+            .arg0("agent")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(log)
+            .kill_on_drop(true);
+        let mut child = cmd.spawn().map_err(|source| SpawnError::Start {
+            agent,
+            program: program.path.display().to_string(),
+            source,
+        })?;
+        let pid = child.id().unwrap_or(0);
+        if let Some(mut stdin) = child.stdin.take() {
+            stdin.write_all(&spec).await.map_err(|source| SpawnError::Spec { agent, source })?;
+            // Dropping stdin closes it: the agent reads to EOF.
+        }
+        let (kill, killed) = oneshot::channel::<()>();
+        let watch = tokio::spawn(async move {
+            let status = tokio::select! {
+                status = child.wait() => status,
+                _ = killed => {
+                    let _ = child.start_kill();
+                    child.wait().await
+                }
+            };
+            let (code, signal) = match status {
+                Ok(s) => {
+                    use std::os::unix::process::ExitStatusExt;
+                    (s.code(), s.signal())
+                }
+                Err(_) => (None, None),
+            };
+            let _ = events.send(Lifecycle::Exited { agent, pid, code, signal });
+        });
+        self.children.push(Child { pid, kill: Some(kill), watch });
+        Ok(pid)
+    }
+
+    pub fn pids(&self) -> Vec<u32> {
+        self.children.iter().map(|c| c.pid).collect()
+    }
+
+    /// Gives every child `grace` to exit by itself, then kills the rest, and
+    /// returns when all are reaped.
+    pub async fn reap_all(&mut self, grace: Duration) {
+        let deadline = tokio::time::Instant::now() + grace;
+        for child in &mut self.children {
+            if tokio::time::timeout_at(deadline, &mut child.watch).await.is_err() {
+                if let Some(kill) = child.kill.take() {
+                    let _ = kill.send(());
+                }
+                let _ = (&mut child.watch).await;
+            }
+        }
+        self.children.clear();
+    }
+}

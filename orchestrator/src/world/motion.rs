@@ -1,0 +1,265 @@
+//! Scripted paths: where a robot or a target is at each step. Every path
+//! is a pure function of the step, so a run can be re-simulated exactly.
+
+use std::f64::consts::{PI, TAU};
+
+use protocol::{Pose, Step, Vec2};
+use serde::{Serialize, Serializer};
+
+/// A scripted path. Times are in steps: step 1 is the start, and the time
+/// since the start is `t = step - 1`. Lengths are metres, angles radians
+/// counter-clockwise from +x.
+///
+/// Serialises as in `run.json`: `{"kind": "linear", "start": [x, y],
+/// "velocity": [vx, vy]}`, points as `[x, y]` arrays as in the config.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Motion {
+    /// Never moves; faces `heading`.
+    Static {
+        #[serde(serialize_with = "vec2_array")]
+        at: Vec2,
+        heading: f64,
+    },
+    /// `start + velocity * t` (velocity in metres per step).
+    Linear {
+        #[serde(serialize_with = "vec2_array")]
+        start: Vec2,
+        #[serde(serialize_with = "vec2_array")]
+        velocity: Vec2,
+    },
+    /// Counter-clockwise around `center`, one revolution every `period`
+    /// steps, at angle `phase` at step 1.
+    Circle {
+        #[serde(serialize_with = "vec2_array")]
+        center: Vec2,
+        radius: f64,
+        period: f64,
+        phase: f64,
+    },
+    /// Drifts along `velocity` while swinging across it:
+    /// `start + velocity*t + n * amplitude * sin(2 pi t / period + phase)`,
+    /// `n` the unit vector 90 degrees counter-clockwise of `velocity`
+    /// (which must be non-zero).
+    Sinusoid {
+        #[serde(serialize_with = "vec2_array")]
+        start: Vec2,
+        #[serde(serialize_with = "vec2_array")]
+        velocity: Vec2,
+        amplitude: f64,
+        period: f64,
+        phase: f64,
+    },
+}
+
+impl Motion {
+    /// The name used in configs and `run.json` (`motion.kind`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Motion::Static { .. } => "static",
+            Motion::Linear { .. } => "linear",
+            Motion::Circle { .. } => "circle",
+            Motion::Sinusoid { .. } => "sinusoid",
+        }
+    }
+
+    /// Whether the path never moves.
+    pub fn is_static(&self) -> bool {
+        matches!(self, Motion::Static { .. })
+    }
+
+    /// Where the path is at `step`.
+    pub fn position_at(&self, step: Step) -> Vec2 {
+        self.pose_at(step).position()
+    }
+
+    /// Position and heading at `step`. Moving paths face their direction
+    /// of motion at that instant (a stopped linear path faces +x); a static
+    /// one faces its given heading. Headings are wrapped to (-pi, pi].
+    /// Step 0 extrapolates one step before the start.
+    pub fn pose_at(&self, step: Step) -> Pose {
+        let t = f64::from(step) - 1.0;
+        let (p, heading) = match *self {
+            Motion::Static { at, heading } => (at, heading),
+            Motion::Linear { start, velocity } => {
+                (add(start, scale(velocity, t)), velocity.y.atan2(velocity.x))
+            }
+            Motion::Circle { center, radius, period, phase } => {
+                let angle = phase + TAU * t / period;
+                let p = Vec2::new(center.x + radius * angle.cos(), center.y + radius * angle.sin());
+                // Counter-clockwise travel: the tangent leads the radius by
+                // a quarter turn.
+                (p, angle + PI / 2.0)
+            }
+            Motion::Sinusoid { start, velocity, amplitude, period, phase } => {
+                let n = unit_normal(velocity);
+                let omega = TAU / period;
+                let swing = omega * t + phase;
+                let p = add(add(start, scale(velocity, t)), scale(n, amplitude * swing.sin()));
+                let v = add(velocity, scale(n, amplitude * omega * swing.cos()));
+                (p, v.y.atan2(v.x))
+            }
+        };
+        Pose { x: p.x, y: p.y, theta: wrap_angle(heading) }
+    }
+
+    /// The largest distance covered in one step over a run of `steps`
+    /// steps (between steps `k` and `k+1`, `1 <= k < steps`); 0 for one
+    /// step or a static path. The default noise of the filters' motion model
+    /// for paths that do not move in a straight line.
+    pub fn max_step_length(&self, steps: Step) -> f64 {
+        (1..steps).map(|k| self.position_at(k).dist(self.position_at(k + 1))).fold(0.0, f64::max)
+    }
+}
+
+/// An angle in (-pi, pi].
+pub fn wrap_angle(a: f64) -> f64 {
+    let w = a.rem_euclid(TAU);
+    if w > PI {
+        w - TAU
+    } else {
+        w
+    }
+}
+
+/// `v` turned a quarter counter-clockwise and normalised; zero for zero.
+fn unit_normal(v: Vec2) -> Vec2 {
+    let len = v.x.hypot(v.y);
+    if len == 0.0 {
+        return Vec2::default();
+    }
+    Vec2::new(-v.y / len, v.x / len)
+}
+
+fn add(a: Vec2, b: Vec2) -> Vec2 {
+    Vec2::new(a.x + b.x, a.y + b.y)
+}
+
+fn scale(v: Vec2, s: f64) -> Vec2 {
+    Vec2::new(v.x * s, v.y * s)
+}
+
+/// Writes a point as `[x, y]`, the way configs write it.
+pub(crate) fn vec2_array<S: Serializer>(v: &Vec2, s: S) -> Result<S::Ok, S::Error> {
+    [v.x, v.y].serialize(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tolerance for closed-form trigonometry: a few ulps of values ~100.
+    const EPS: f64 = 1e-9;
+
+    fn close(a: Vec2, b: Vec2) -> bool {
+        a.dist(b) < EPS
+    }
+
+    #[test]
+    fn static_keeps_place_and_heading() {
+        let m = Motion::Static { at: Vec2::new(3.0, 4.0), heading: 1.0 };
+        for k in [0, 1, 50, 10_000] {
+            assert_eq!(m.pose_at(k), Pose { x: 3.0, y: 4.0, theta: 1.0 });
+        }
+        assert_eq!(m.max_step_length(50), 0.0);
+        assert!(m.is_static());
+    }
+
+    #[test]
+    fn linear_starts_at_step_one() {
+        let m = Motion::Linear { start: Vec2::new(10.0, 20.0), velocity: Vec2::new(1.0, 1.0) };
+        assert_eq!(m.position_at(1), Vec2::new(10.0, 20.0));
+        assert_eq!(m.position_at(50), Vec2::new(59.0, 69.0));
+        assert_eq!(m.position_at(0), Vec2::new(9.0, 19.0));
+        assert!((m.pose_at(7).theta - PI / 4.0).abs() < EPS);
+        assert!((m.max_step_length(50) - 2f64.sqrt()).abs() < EPS);
+        let stopped = Motion::Linear { start: Vec2::new(1.0, 1.0), velocity: Vec2::default() };
+        assert_eq!(stopped.pose_at(9).theta, 0.0);
+    }
+
+    #[test]
+    fn circle_revolves_counter_clockwise() {
+        let m =
+            Motion::Circle { center: Vec2::new(50.0, 50.0), radius: 10.0, period: 4.0, phase: 0.0 };
+        assert!(close(m.position_at(1), Vec2::new(60.0, 50.0)));
+        assert!(close(m.position_at(2), Vec2::new(50.0, 60.0)));
+        assert!(close(m.position_at(3), Vec2::new(40.0, 50.0)));
+        assert!(close(m.position_at(5), Vec2::new(60.0, 50.0)), "one period later");
+        // At (60, 50) moving counter-clockwise the robot faces +y.
+        assert!((m.pose_at(1).theta - PI / 2.0).abs() < EPS);
+        // Heading at (40, 50) faces -y.
+        assert!((m.pose_at(3).theta + PI / 2.0).abs() < EPS);
+        // A quarter turn per step: the chord of 90 degrees.
+        assert!((m.max_step_length(10) - 10.0 * 2f64.sqrt()).abs() < EPS);
+        let shifted = Motion::Circle {
+            center: Vec2::new(50.0, 50.0),
+            radius: 10.0,
+            period: 4.0,
+            phase: PI / 2.0,
+        };
+        assert!(close(shifted.position_at(1), Vec2::new(50.0, 60.0)));
+    }
+
+    #[test]
+    fn sinusoid_swings_across_velocity() {
+        let m = Motion::Sinusoid {
+            start: Vec2::new(0.0, 50.0),
+            velocity: Vec2::new(1.0, 0.0),
+            amplitude: 10.0,
+            period: 4.0,
+            phase: 0.0,
+        };
+        assert!(close(m.position_at(1), Vec2::new(0.0, 50.0)));
+        assert!(close(m.position_at(2), Vec2::new(1.0, 60.0)), "left of +x is +y");
+        assert!(close(m.position_at(3), Vec2::new(2.0, 50.0)));
+        assert!(close(m.position_at(4), Vec2::new(3.0, 40.0)));
+        // At the crest the swing stops: heading along the velocity.
+        assert!(m.pose_at(2).theta.abs() < EPS);
+        // At step 1 the velocity is (1, 10 * 2pi/4).
+        assert!((m.pose_at(1).theta - (10.0 * TAU / 4.0).atan2(1.0)).abs() < EPS);
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        assert_eq!(wrap_angle(0.0), 0.0);
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < EPS);
+        assert!((wrap_angle(-PI) - PI).abs() < EPS, "-pi maps to pi");
+        assert!((wrap_angle(-PI / 2.0) + PI / 2.0).abs() < EPS);
+        assert!((wrap_angle(5.0 * TAU + 0.25) - 0.25).abs() < EPS);
+    }
+
+    #[test]
+    fn serialises_like_the_config() {
+        let m = Motion::Linear { start: Vec2::new(10.0, 20.0), velocity: Vec2::new(1.0, 1.0) };
+        assert_eq!(
+            serde_json::to_value(m).unwrap(),
+            serde_json::json!({"kind": "linear", "start": [10.0, 20.0], "velocity": [1.0, 1.0]})
+        );
+    }
+
+    proptest::proptest! {
+        /// Every path is deterministic, finite for finite inputs, and its
+        /// headings stay in (-pi, pi].
+        #[test]
+        fn poses_are_finite_and_wrapped(
+            x in -100.0..100.0f64, y in -100.0..100.0f64,
+            vx in -3.0..3.0f64, vy in 0.1..3.0f64,
+            r in 0.1..50.0f64, period in 1.0..100.0f64, phase in -10.0..10.0f64,
+            step in 0u32..1000,
+        ) {
+            let c = Vec2::new(x, y);
+            let v = Vec2::new(vx, vy);
+            for m in [
+                Motion::Static { at: c, heading: phase },
+                Motion::Linear { start: c, velocity: v },
+                Motion::Circle { center: c, radius: r, period, phase },
+                Motion::Sinusoid { start: c, velocity: v, amplitude: r, period, phase },
+            ] {
+                let p = m.pose_at(step);
+                proptest::prop_assert!(p.is_finite());
+                proptest::prop_assert!(p.theta > -PI && p.theta <= PI);
+                proptest::prop_assert_eq!(p, m.pose_at(step));
+            }
+        }
+    }
+}

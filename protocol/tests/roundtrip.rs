@@ -1,0 +1,109 @@
+//! Property tests: every message survives encode/decode unchanged, and no
+//! byte string makes `decode` panic.
+
+use proptest::prelude::*;
+use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading};
+use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
+use protocol::orchestrator_to_agent::{Command, EstimatorKind, Tick};
+use protocol::sensor::Reading;
+use protocol::{decode, encode, Header, Pose, SwarmId, Vec2};
+
+fn header() -> impl Strategy<Value = Header> {
+    (any::<u64>(), any::<u16>(), any::<u32>())
+        .prop_map(|(s, sender, step)| Header { swarm: SwarmId(s), sender, step })
+}
+
+fn vec2() -> impl Strategy<Value = Vec2> {
+    (-1e6..1e6f64, -1e6..1e6f64).prop_map(|(x, y)| Vec2::new(x, y))
+}
+
+fn pose() -> impl Strategy<Value = Pose> {
+    (-1e6..1e6f64, -1e6..1e6f64, -4.0..4.0f64).prop_map(|(x, y, theta)| Pose { x, y, theta })
+}
+
+fn reading() -> impl Strategy<Value = Reading> {
+    prop_oneof![
+        Just(Reading::Miss),
+        any::<f64>().prop_filter("NaN != NaN", |z| !z.is_nan()).prop_map(Reading::Scalar),
+        vec2().prop_map(Reading::Planar),
+    ]
+}
+
+fn pair() -> impl Strategy<Value = Pair> {
+    (any::<u16>(), any::<u32>(), pose(), prop::collection::vec((any::<u16>(), reading()), 0..4))
+        .prop_map(|(agent, step, pose, rs)| Pair {
+            agent,
+            step,
+            pose,
+            readings: rs
+                .into_iter()
+                .map(|(target, reading)| TargetReading { target, reading })
+                .collect(),
+        })
+}
+
+fn agent_message() -> impl Strategy<Value = AgentMessage> {
+    (header(), prop::collection::vec(pair(), 0..12)).prop_map(|(header, pairs)| AgentMessage {
+        header,
+        payloads: vec![Payload::Lifo(pairs)],
+    })
+}
+
+fn estimate() -> impl Strategy<Value = Estimate> {
+    (vec2(), vec2(), 0.0..10.0f64, any::<u32>(), prop::option::of(prop::collection::vec(0.0..1.0f64, 0..16)))
+        .prop_map(|(map, mean, entropy, bytes, pdf)| Estimate {
+            estimator: EstimatorKind::Lifo,
+            target: 0,
+            map,
+            mean,
+            cov: [1.0, 0.0, 0.0, 1.0],
+            entropy,
+            true_cell_mass: 0.5,
+            diverged: false,
+            cb_pairs: bytes % 64,
+            cb_bytes: bytes,
+            sent_bytes: bytes / 2,
+            recv_bytes: bytes / 3,
+            pdf,
+        })
+}
+
+proptest! {
+    #[test]
+    fn agent_messages_round_trip(m in agent_message()) {
+        prop_assert_eq!(decode::<AgentMessage>(&encode(&m)), Ok(m));
+    }
+
+    #[test]
+    fn commands_round_trip(h in header(), p in pose(), truth in prop::collection::vec(vec2(), 0..4),
+                           links in prop::collection::vec(any::<u16>(), 0..8), want_pdf in any::<bool>()) {
+        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links, want_pdf });
+        prop_assert_eq!(decode::<Command>(&encode(&c)), Ok(c));
+    }
+
+    #[test]
+    fn reports_round_trip(h in header(), p in pose(), es in prop::collection::vec(estimate(), 0..3)) {
+        let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default() });
+        prop_assert_eq!(decode::<Upward>(&encode(&u)), Ok(u));
+    }
+
+    /// Random bytes must give an error or a message, never a panic; and
+    /// whatever decodes re-encodes to the same bytes (no silent slack).
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..256)) {
+        if let Ok(m) = decode::<AgentMessage>(&bytes) {
+            prop_assert_eq!(encode(&m), bytes.clone());
+        }
+        let _ = decode::<Command>(&bytes);
+        let _ = decode::<Upward>(&bytes);
+    }
+
+    /// Bytes of a valid message with a random corruption: no panic.
+    #[test]
+    fn corrupted_messages_never_panic(m in agent_message(), at in any::<prop::sample::Index>(), b in any::<u8>()) {
+        let mut bytes = encode(&m);
+        let i = at.index(bytes.len());
+        bytes[i] = b;
+        let _ = decode::<AgentMessage>(&bytes);
+    }
+}

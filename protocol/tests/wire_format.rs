@@ -1,0 +1,92 @@
+//! Pins the wire format. If one of these fails, the layout of a message
+//! changed: bump `PROTOCOL_VERSION` and re-pin the bytes deliberately.
+
+use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading};
+use protocol::agent_to_orchestrator::{Inbox, Upward};
+use protocol::orchestrator_to_agent::{Command, Tick};
+use protocol::sensor::Reading;
+use protocol::{decode, encode, DecodeError, Header, Pose, SwarmId, Vec2, PROTOCOL_VERSION};
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn header(step: u32, sender: u16) -> Header {
+    Header { swarm: SwarmId(0x0102_0304_0506_0708), sender, step }
+}
+
+fn sample_message() -> AgentMessage {
+    AgentMessage {
+        header: header(3, 1),
+        payloads: vec![Payload::Lifo(vec![Pair {
+            agent: 2,
+            step: 2,
+            pose: Pose { x: 1.0, y: -2.0, theta: 0.5 },
+            readings: vec![
+                TargetReading { target: 0, reading: Reading::Scalar(0.25) },
+                TargetReading { target: 1, reading: Reading::Miss },
+            ],
+        }])],
+    }
+}
+
+#[test]
+fn agent_message_golden_bytes() {
+    let bytes = encode(&sample_message());
+    assert_eq!(
+        hex(&bytes),
+        "01888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
+    );
+    assert_eq!(decode::<AgentMessage>(&bytes), Ok(sample_message()));
+}
+
+#[test]
+fn tick_golden_bytes() {
+    let tick = Command::Tick(Tick {
+        header: header(7, Header::ORCHESTRATOR),
+        pose: Pose { x: 10.0, y: 20.0, theta: 0.0 },
+        truth: vec![Vec2::new(50.0, 60.0)],
+        links_in: vec![0, 2],
+        links_out: vec![0],
+        want_pdf: true,
+    });
+    let bytes = encode(&tick);
+    assert_eq!(
+        hex(&bytes),
+        "0100888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e40020002010001"
+    );
+    assert_eq!(decode::<Command>(&bytes), Ok(tick));
+}
+
+#[test]
+fn version_is_checked_before_the_body() {
+    let mut bytes = encode(&sample_message());
+    bytes[0] = (PROTOCOL_VERSION + 1) as u8;
+    assert_eq!(
+        decode::<AgentMessage>(&bytes),
+        Err(DecodeError::Version { found: PROTOCOL_VERSION + 1 })
+    );
+}
+
+#[test]
+fn trailing_bytes_are_rejected() {
+    let mut bytes = encode(&sample_message());
+    bytes.push(0);
+    assert_eq!(decode::<AgentMessage>(&bytes), Err(DecodeError::TrailingBytes(1)));
+}
+
+#[test]
+fn truncated_and_empty_messages_are_rejected() {
+    let bytes = encode(&sample_message());
+    assert_eq!(decode::<AgentMessage>(&[]), Err(DecodeError::MissingVersion));
+    for len in 1..bytes.len() {
+        assert!(decode::<AgentMessage>(&bytes[..len]).is_err(), "prefix of {len} bytes decoded");
+    }
+}
+
+#[test]
+fn a_message_of_one_kind_does_not_decode_as_another() {
+    let up = encode(&Upward::Ready { header: header(0, 4), pid: 77 });
+    assert!(decode::<AgentMessage>(&up).is_err());
+    let _ = Inbox::default();
+}

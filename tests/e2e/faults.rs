@@ -1,0 +1,53 @@
+//! An agent killed mid-run: the others finish, the loss is recorded with
+//! its exit status, and nothing is left behind.
+
+use std::time::Duration;
+
+use crate::common::*;
+
+#[test]
+fn a_killed_agent_is_noticed_and_the_run_completes() {
+    let out = out_dir("kill");
+    let mut child = spawn("ring6-static-hetero.toml", &out, &["--steps", "30", "--rate", "10"]);
+    wait_for("step 5", Duration::from_secs(60), || last_step(&out) >= 5);
+    let run_json = json(&out.join("run.json"));
+    let pids = agent_pids(&run_json);
+    let victim = pids[3];
+    let killed = std::process::Command::new("kill").args(["-9", &victim.to_string()]).status().unwrap();
+    assert!(killed.success());
+    let output = child.wait_with_output().unwrap();
+    assert!(output.status.success(), "swarm failed: {}", String::from_utf8_lossy(&output.stderr));
+
+    let events = events(&out);
+    let exit = events
+        .iter()
+        .find(|e| e["event"] == "agent_exit" && e["agent"] == 3)
+        .expect("agent 3's exit recorded");
+    assert_eq!(exit["signal"], 9, "{exit}");
+    assert_eq!(exit["lost"], true);
+    assert_eq!(exit["pid"], victim);
+    let killed_at = exit["step"].as_u64().unwrap();
+    assert!((5..30).contains(&killed_at), "killed at step {killed_at}");
+
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(summary["steps_completed"], 30);
+    let lost = summary["agents_lost"].as_array().unwrap();
+    assert_eq!(lost.len(), 1);
+    assert_eq!(lost[0]["agent"], 3);
+
+    // The others reported every step; agent 3 stopped.
+    let estimates = Csv::read(&out.join("estimates.csv"));
+    let mut at_end: Vec<&str> = Vec::new();
+    let records = estimates.records();
+    for r in records.iter().filter(|r| r["step"] == "30") {
+        at_end.push(r["agent"]);
+    }
+    at_end.sort_unstable();
+    assert_eq!(at_end, ["-1", "0", "1", "2", "4", "5"], "CF and the five survivors reach the end");
+    let table = String::from_utf8_lossy(&output.stdout);
+    assert!(table.contains("agent 3 lost"), "{table}");
+
+    assert!(pids.iter().all(|&p| !pid_alive(p)), "an agent outlived swarm");
+    let swarm_id = run_json["swarm_id"].as_str().unwrap();
+    assert_eq!(shm_leftovers(swarm_id), Vec::<std::path::PathBuf>::new(), "shared memory left behind");
+}

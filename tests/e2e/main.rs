@@ -1,0 +1,10 @@
+//! End-to-end tests: the real `swarm` and `agent` binaries, real processes,
+//! real shared memory. Each test writes its record under its own folder.
+
+mod common;
+
+mod bad_input;
+mod determinism;
+mod faults;
+mod lifo_product;
+mod record;

@@ -1,0 +1,130 @@
+//! A six-agent run on a shipped config: real processes, the full record of
+//! RECORD.md, and estimates that found the target.
+
+use std::collections::BTreeSet;
+
+use crate::common::*;
+
+const RECORD_FILES: [&str; 9] = [
+    "run.json",
+    "truth.csv",
+    "robots.csv",
+    "topology.csv",
+    "measurements.csv",
+    "estimates.csv",
+    "events.jsonl",
+    "summary.json",
+    "pdf",
+];
+
+fn check_full_record(name: &str, config_name: &str) {
+    let out = out_dir(name);
+    let output = run(config_name, &out, &[]);
+    for f in RECORD_FILES {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+
+    let run_json = json(&out.join("run.json"));
+    let steps = run_json["steps"].as_u64().unwrap() as usize;
+    assert_eq!(steps, 50);
+    for key in ["seed", "clock", "version", "grid", "agents", "targets", "prior"] {
+        assert!(!run_json[key].is_null(), "run.json lacks {key}");
+    }
+    let grid = &run_json["grid"];
+    let (nx, ny) = (grid["nx"].as_u64().unwrap() as usize, grid["ny"].as_u64().unwrap() as usize);
+    let dx = (grid["x_max"].as_f64().unwrap() - grid["x_min"].as_f64().unwrap()) / nx as f64;
+    let dy = (grid["y_max"].as_f64().unwrap() - grid["y_min"].as_f64().unwrap()) / ny as f64;
+
+    // One OS process per agent, none of them the orchestrator.
+    let pids = agent_pids(&run_json);
+    assert_eq!(pids.len(), 6);
+    assert_eq!(pids.iter().collect::<BTreeSet<_>>().len(), 6, "pids {pids:?} not distinct");
+    assert!(pids.iter().all(|&p| p > 0));
+    for a in run_json["agents"].as_array().unwrap() {
+        assert!(a["sensor"]["kind"].is_string());
+        assert_eq!(a["estimators"], serde_json::json!(["lifo"]));
+    }
+
+    let truth = Csv::read(&out.join("truth.csv"));
+    assert_eq!(truth.header, ["step", "target", "x", "y"]);
+    assert_eq!(truth.rows.len(), steps);
+    let robots = Csv::read(&out.join("robots.csv"));
+    assert_eq!(robots.header, ["step", "agent", "x", "y", "theta"]);
+    assert_eq!(robots.rows.len(), steps * 6);
+    let topology = Csv::read(&out.join("topology.csv"));
+    assert_eq!(topology.header, ["step", "from", "to"]);
+    assert_eq!(topology.rows.len(), steps * 12, "a ring of six has 12 directed links");
+    let measurements = Csv::read(&out.join("measurements.csv"));
+    assert_eq!(measurements.header, ["step", "agent", "target", "detected", "z1", "z2"]);
+    assert_eq!(measurements.rows.len(), steps * 6);
+
+    let estimates = Csv::read(&out.join("estimates.csv"));
+    let required = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes";
+    assert!(estimates.header.join(",").starts_with(required), "{:?}", estimates.header);
+    assert_eq!(estimates.rows.len(), steps * 7, "six agents and CF per step");
+    for r in estimates.records() {
+        for key in ["map_x", "map_y", "mean_x", "mean_y", "entropy", "error"] {
+            let v: f64 = r[key].parse().unwrap();
+            assert!(v.is_finite(), "{key} = {v}");
+        }
+    }
+
+    for e in events(&out) {
+        assert!(e["event"].is_string() && e["step"].is_u64(), "{e}");
+    }
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(summary["steps_completed"], 50);
+    assert_eq!(summary["agents_lost"], serde_json::json!([]));
+    for est in ["lifo", "cf"] {
+        for key in ["final_mean_error", "final_mean_entropy", "mean_bytes_per_link_per_step", "peak_cb_pairs"] {
+            assert!(summary["estimators"][est][key].is_number(), "summary {est}.{key}");
+        }
+    }
+
+    for a in 0..6 {
+        let (shape, pdf) = npy(&out.join(format!("pdf/lifo/a{a}_t0_k50.npy")));
+        assert_eq!(shape, [ny, nx]);
+        assert!((pdf.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    }
+    let (shape, _) = npy(&out.join("pdf/cf/a-1_t0_k50.npy"));
+    assert_eq!(shape, [ny, nx]);
+
+    // Static scenario: every agent's final MAP cell is within two cells of
+    // the true cell along each axis.
+    let cell = |x: f64, y: f64| {
+        let ix = ((x - grid["x_min"].as_f64().unwrap()) / dx).floor() as i64;
+        let iy = ((y - grid["y_min"].as_f64().unwrap()) / dy).floor() as i64;
+        (ix, iy)
+    };
+    let t = &truth.records()[steps - 1];
+    let true_cell = cell(t["x"].parse().unwrap(), t["y"].parse().unwrap());
+    for r in estimates.records().iter().filter(|r| r["step"] == "50") {
+        let map_cell = cell(r["map_x"].parse().unwrap(), r["map_y"].parse().unwrap());
+        let off = ((map_cell.0 - true_cell.0).abs(), (map_cell.1 - true_cell.1).abs());
+        assert!(
+            off.0 <= 2 && off.1 <= 2,
+            "agent {} ({}) final MAP cell {map_cell:?}, truth in {true_cell:?}",
+            r["agent"],
+            r["estimator"]
+        );
+    }
+
+    // The table names every agent and CF.
+    let table = String::from_utf8_lossy(&output.stdout);
+    assert!(table.contains("MAP error") && table.contains("CF") && table.contains("bytes/link/step"), "{table}");
+
+    // Nothing left behind.
+    assert!(pids.iter().all(|&p| !pid_alive(p)), "an agent outlived swarm");
+    let swarm_id = run_json["swarm_id"].as_str().unwrap();
+    assert_eq!(shm_leftovers(swarm_id), Vec::<std::path::PathBuf>::new());
+}
+
+#[test]
+fn six_bearing_agents_localise_a_static_target() {
+    check_full_record("static_bearing", "ring6-static-bearing.toml");
+}
+
+#[test]
+fn heterogeneous_team_localises_a_static_target() {
+    check_full_record("static_hetero", "ring6-static-hetero.toml");
+}
