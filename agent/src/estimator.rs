@@ -20,10 +20,24 @@ pub trait Estimator {
     fn posterior(&self, target: TargetId) -> Option<&Pdf>;
     /// Pairs held in the communication buffer.
     fn cb_pairs(&self) -> usize;
+    /// How many steps the stored PDF lags behind step `k`.
+    fn stored_lag(&self, k: Step) -> Step;
+    /// Pairs lost (never fused) so far.
+    fn lost_pairs(&self) -> u64;
 }
 
-pub fn build(kind: EstimatorKind, spec: &AgentSpec, grid: &Grid) -> Result<Box<dyn Estimator>, BuildError> {
+/// Why an estimator could not be built from a spec.
+#[derive(Debug, thiserror::Error)]
+pub enum EstimatorError {
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    #[error("estimator {0:?} is not available in this build")]
+    NotAvailable(EstimatorKind),
+}
+
+pub fn build(kind: EstimatorKind, spec: &AgentSpec, grid: &Grid) -> Result<Box<dyn Estimator>, EstimatorError> {
     Ok(match kind {
+        EstimatorKind::Fifo => return Err(EstimatorError::NotAvailable(kind)),
         EstimatorKind::Lifo => Box::new(Lifo(LifoDbf::new(
             spec.agent,
             grid.clone(),
@@ -55,5 +69,13 @@ impl Estimator for Lifo {
 
     fn cb_pairs(&self) -> usize {
         self.0.buffer().len()
+    }
+
+    fn stored_lag(&self, k: Step) -> Step {
+        k.saturating_sub(self.0.stored_time())
+    }
+
+    fn lost_pairs(&self) -> u64 {
+        self.0.lost_pairs()
     }
 }

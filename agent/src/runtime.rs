@@ -53,7 +53,7 @@ pub enum AgentError {
     #[error("grid: {0}")]
     Grid(#[from] crate::filter::GridError),
     #[error("estimator: {0}")]
-    Estimator(#[from] crate::dbf::BuildError),
+    Estimator(#[from] crate::estimator::EstimatorError),
     #[error("agent id {agent} in a swarm of {n}")]
     Id { agent: u16, n: usize },
 }
@@ -147,6 +147,8 @@ impl Agent {
                     diverged: diverged.get(t).copied().unwrap_or(false),
                     cb_pairs: saturate(est.cb_pairs()),
                     cb_bytes: saturate(cb_bytes),
+                    stored_lag: est.stored_lag(k),
+                    lost_pairs: u32::try_from(est.lost_pairs()).unwrap_or(u32::MAX),
                     sent_bytes: saturate(sent_bytes),
                     recv_bytes: saturate(recv_bytes),
                     pdf: tick.want_pdf.then(|| pdf.as_slice().to_vec()),

@@ -132,6 +132,11 @@ impl Scenario {
             sensors: self.sensors(),
             targets: self.target_models(),
             estimators: self.estimators.clone(),
+            fifo: protocol::orchestrator_to_agent::FifoOptions::default(),
+            clock: match self.clock {
+                ClockMode::Lockstep => protocol::orchestrator_to_agent::ClockMode::Lockstep,
+            },
+            first_step: 1,
             limits,
         }
     }

@@ -23,23 +23,54 @@ pub struct TargetReading {
     pub reading: Reading,
 }
 
+/// One row of a track list (DBF.md section 4): as far as the sender knows,
+/// robot `j` (the row's index) holds or has fused every robot's pairs of all
+/// times before `time`, and of `time` the pairs of the robots whose bit is
+/// set in `has` (bit `l % 8` of byte `l / 8` for robot `l`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrackRow {
+    pub time: Step,
+    pub has: Vec<u8>,
+}
+
+impl TrackRow {
+    /// Bytes of the bitmap for a swarm of `n` robots.
+    pub fn bitmap_len(n: usize) -> usize {
+        n.div_ceil(8)
+    }
+
+    pub fn has(&self, robot: usize) -> bool {
+        self.has.get(robot / 8).is_some_and(|b| b & (1 << (robot % 8)) != 0)
+    }
+
+    pub fn set(&mut self, robot: usize) {
+        if let Some(b) = self.has.get_mut(robot / 8) {
+            *b |= 1 << (robot % 8);
+        }
+    }
+}
+
 /// The communication buffer of one estimator.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Payload {
     /// LIFO: at most one pair per robot, the latest the sender knows.
     Lifo(Vec<Pair>),
+    /// FIFO: every pair the sender holds, and its track list (one row per
+    /// robot, indexed by agent id).
+    Fifo { pairs: Vec<Pair>, track_list: Vec<TrackRow> },
 }
 
 impl Payload {
     pub fn kind(&self) -> EstimatorKind {
         match self {
             Payload::Lifo(_) => EstimatorKind::Lifo,
+            Payload::Fifo { .. } => EstimatorKind::Fifo,
         }
     }
 
     pub fn pairs(&self) -> &[Pair] {
         match self {
-            Payload::Lifo(pairs) => pairs,
+            Payload::Lifo(pairs) | Payload::Fifo { pairs, .. } => pairs,
         }
     }
 }

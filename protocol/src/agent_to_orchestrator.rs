@@ -54,10 +54,16 @@ pub struct Estimate {
     pub entropy: f64,
     /// Mass of the cell that holds the true target position.
     pub true_cell_mass: f64,
-    /// The filter found no cell consistent with the evidence and reset.
+    /// The filter found no cell consistent with the evidence and kept its
+    /// previous PDF.
     pub diverged: bool,
     pub cb_pairs: u32,
     pub cb_bytes: u32,
+    /// Steps the estimate's stored PDF lags behind this step (LIFO/FIFO).
+    pub stored_lag: u32,
+    /// Pairs this estimator lost or dropped so far (LIFO overwrites, a FIFO
+    /// window).
+    pub lost_pairs: u32,
     pub sent_bytes: u32,
     pub recv_bytes: u32,
     /// The full PDF, row-major `(ny, nx)`, when the tick asked for it.

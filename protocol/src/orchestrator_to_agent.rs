@@ -12,15 +12,18 @@ use crate::{AgentId, GridSpec, Header, Pose, Step, SwarmId, Vec2};
 pub enum EstimatorKind {
     /// Latest-In-and-Full-Out with the grid filter (DBF.md section 3).
     Lifo,
+    /// Full-In-and-Full-Out with track lists and the grid filter (section 4).
+    Fifo,
 }
 
 impl EstimatorKind {
-    pub const ALL: [EstimatorKind; 1] = [EstimatorKind::Lifo];
+    pub const ALL: [EstimatorKind; 2] = [EstimatorKind::Lifo, EstimatorKind::Fifo];
 
     /// The name in configs, `estimates.csv` and `pdf/`.
     pub fn name(&self) -> &'static str {
         match self {
             EstimatorKind::Lifo => "lifo",
+            EstimatorKind::Fifo => "fifo",
         }
     }
 
@@ -57,7 +60,34 @@ pub struct TransportLimits {
     pub subscriber_buffer: u32,
 }
 
-/// Everything an agent needs to know before step 1.
+/// How the clock runs, which decides which messages an agent accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ClockMode {
+    /// Step `k` uses exactly the messages sent at step `k - 1`.
+    Lockstep,
+    /// Steps at a fixed rate; a late message is used at the first step it
+    /// reaches.
+    Realtime,
+}
+
+/// FIFO options (DBF.md section 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FifoOptions {
+    /// Remove pairs every robot holds or has fused (Algorithms 6-7).
+    /// Theorem 3: the estimates are the same either way.
+    pub trimming: bool,
+    /// Remark 3: keep only pairs of the last `window` steps (off = `None`);
+    /// dropped pairs are counted.
+    pub window: Option<u32>,
+}
+
+impl Default for FifoOptions {
+    fn default() -> Self {
+        Self { trimming: true, window: None }
+    }
+}
+
+/// Everything an agent needs to know before its first step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentSpec {
     pub swarm: SwarmId,
@@ -72,6 +102,11 @@ pub struct AgentSpec {
     /// One model per target, indexed by target id.
     pub targets: Vec<TargetModel>,
     pub estimators: Vec<EstimatorKind>,
+    pub fifo: FifoOptions,
+    pub clock: ClockMode,
+    /// The first step this process takes: 1, or later for an agent
+    /// restarted mid-run (it starts from its prior and catches up).
+    pub first_step: Step,
     pub limits: TransportLimits,
 }
 

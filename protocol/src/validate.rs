@@ -1,7 +1,7 @@
 //! Checks that a decoded message makes sense for this swarm. A message that
 //! fails here is dropped and counted; it never reaches a filter.
 
-use crate::agent_to_agent::{AgentMessage, Pair, Payload};
+use crate::agent_to_agent::{AgentMessage, Pair, Payload, TrackRow};
 use crate::agent_to_orchestrator::{Report, Upward};
 use crate::orchestrator_to_agent::{Command, Tick};
 use crate::{Header, Step, SwarmId};
@@ -37,6 +37,10 @@ pub enum Invalid {
     TooMany { what: &'static str, found: usize, max: usize },
     #[error("PDF of {found} cells, the grid has {expected}")]
     PdfSize { found: usize, expected: usize },
+    #[error("track list of {rows} rows in a swarm of {expected}")]
+    TrackList { rows: usize, expected: usize },
+    #[error("track-list row with a bitmap of the wrong size or a time from the future")]
+    TrackRow,
     #[error("pair of step {pair} in a message of step {message}")]
     PairFromFuture { pair: Step, message: Step },
 }
@@ -96,10 +100,22 @@ pub fn check_agent_message(m: &AgentMessage, ctx: &Context, owner: u16) -> Resul
         match payload {
             Payload::Lifo(pairs) => {
                 at_most("LIFO pairs", pairs.len(), ctx.n_agents)?;
-                for p in pairs {
-                    check_pair(p, ctx, m.header.step)?;
+            }
+            Payload::Fifo { pairs, track_list } => {
+                // At most one pair per robot and step: anything more is not a
+                // buffer but a flood.
+                at_most("FIFO pairs", pairs.len(), ctx.n_agents * m.header.step as usize)?;
+                if track_list.len() != ctx.n_agents {
+                    return Err(Invalid::TrackList { rows: track_list.len(), expected: ctx.n_agents });
+                }
+                let bitmap = TrackRow::bitmap_len(ctx.n_agents);
+                if track_list.iter().any(|r| r.has.len() != bitmap || r.time > m.header.step + 1) {
+                    return Err(Invalid::TrackRow);
                 }
             }
+        }
+        for p in payload.pairs() {
+            check_pair(p, ctx, m.header.step)?;
         }
     }
     Ok(())

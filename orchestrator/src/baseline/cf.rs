@@ -87,6 +87,8 @@ impl Centralised {
                 diverged,
                 cb_pairs: 0,
                 cb_bytes: 0,
+                stored_lag: 0,
+                lost_pairs: 0,
                 sent_bytes: 0,
                 recv_bytes: 0,
                 pdf: want_pdf.then(|| pdf.as_slice().to_vec()),

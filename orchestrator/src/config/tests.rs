@@ -240,7 +240,7 @@ fn refusals_name_key_and_reason() {
         (with(r#"topology = "ring""#, "topology = \"explicit\""), "network.links", "required"),
         // Estimation and record.
         (BASE.to_owned() + "[estimation]\nestimators = []\n", "estimation.estimators", "at least one"),
-        (BASE.to_owned() + "[estimation]\nestimators = [\"lifo\", \"fifo\"]\n", "estimation.estimators[1]", "unknown estimator \"fifo\""),
+        (BASE.to_owned() + "[estimation]\nestimators = [\"lifo\", \"kalman\"]\n", "estimation.estimators[1]", "unknown estimator \"kalman\""),
         (BASE.to_owned() + "[estimation]\nestimators = [\"lifo\", \"lifo\"]\n", "estimation.estimators[1]", "twice"),
         (BASE.to_owned() + "[estimation]\nprior = \"gaussian\"\n", "estimation.prior", "unknown prior"),
         (BASE.to_owned() + "[record]\npdf_steps = [1, 21]\n", "record.pdf_steps[1]", "from 1 to 20"),
