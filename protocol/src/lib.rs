@@ -14,6 +14,7 @@ pub mod agent_to_agent;
 pub mod agent_to_orchestrator;
 pub mod codec;
 pub mod common;
+pub mod control;
 pub mod orchestrator_to_agent;
 pub mod sensor;
 pub mod service;
