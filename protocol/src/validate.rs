@@ -182,3 +182,101 @@ pub fn check_upward(u: &Upward, ctx: &Context, owner: u16) -> Result<(), Invalid
         Upward::Report(r) => check_report(r, ctx, owner),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent_to_orchestrator::{Estimate, Inbox};
+    use crate::orchestrator_to_agent::EstimatorKind;
+    use crate::sensor::Reading;
+    use crate::{Pose, Vec2};
+
+    const SWARM: SwarmId = SwarmId(9);
+
+    fn ctx() -> Context {
+        Context { swarm: SWARM, n_agents: 3, n_targets: 2, cells: 4, last_step: 50 }
+    }
+
+    fn header(sender: u16, step: Step) -> Header {
+        Header { swarm: SWARM, sender, step }
+    }
+
+    fn pair(agent: u16, step: Step) -> Pair {
+        Pair { agent, step, pose: Pose::default(), readings: vec![] }
+    }
+
+    fn fifo(step: Step, rows: usize, bitmap: usize) -> AgentMessage {
+        AgentMessage {
+            header: header(1, step),
+            payloads: vec![Payload::Fifo {
+                pairs: vec![pair(0, 1)],
+                track_list: vec![TrackRow { time: 1, has: vec![0; bitmap] }; rows],
+            }],
+        }
+    }
+
+    #[test]
+    fn headers_are_checked_against_swarm_owner_and_run_length() {
+        assert_eq!(check_header(&header(1, 3), &ctx(), 1), Ok(()));
+        let foreign = Header { swarm: SwarmId(8), ..header(1, 3) };
+        assert_eq!(check_header(&foreign, &ctx(), 1), Err(Invalid::ForeignSwarm(SwarmId(8))));
+        assert_eq!(check_header(&header(2, 3), &ctx(), 1), Err(Invalid::WrongSender { owner: 1, found: 2 }));
+        assert_eq!(check_header(&header(1, 51), &ctx(), 1), Err(Invalid::StepOutOfRange(51)));
+    }
+
+    #[test]
+    fn pairs_must_name_real_robots_and_targets_and_be_finite() {
+        let msg = |p: Pair| AgentMessage { header: header(1, 3), payloads: vec![Payload::Lifo(vec![p])] };
+        assert_eq!(check_agent_message(&msg(pair(2, 3)), &ctx(), 1), Ok(()));
+        assert_eq!(check_agent_message(&msg(pair(3, 3)), &ctx(), 1), Err(Invalid::AgentOutOfRange(3)));
+        assert!(matches!(check_agent_message(&msg(pair(0, 4)), &ctx(), 1), Err(Invalid::PairFromFuture { .. })));
+        let mut p = pair(0, 2);
+        p.readings = vec![crate::agent_to_agent::TargetReading { target: 2, reading: Reading::Miss }];
+        assert_eq!(check_agent_message(&msg(p.clone()), &ctx(), 1), Err(Invalid::TargetOutOfRange(2)));
+        p.readings[0] = crate::agent_to_agent::TargetReading { target: 1, reading: Reading::Scalar(f64::INFINITY) };
+        assert_eq!(check_agent_message(&msg(p), &ctx(), 1), Err(Invalid::NonFinite("reading")));
+        let flood = AgentMessage { header: header(1, 3), payloads: vec![Payload::Lifo(vec![pair(0, 1); 4])] };
+        assert!(matches!(check_agent_message(&flood, &ctx(), 1), Err(Invalid::TooMany { .. })));
+    }
+
+    #[test]
+    fn track_lists_have_one_row_per_robot_and_a_bitmap_of_the_swarm() {
+        assert_eq!(check_agent_message(&fifo(3, 3, 1), &ctx(), 1), Ok(()));
+        assert_eq!(check_agent_message(&fifo(3, 2, 1), &ctx(), 1), Err(Invalid::TrackList { rows: 2, expected: 3 }));
+        assert_eq!(check_agent_message(&fifo(3, 3, 2), &ctx(), 1), Err(Invalid::TrackRow));
+    }
+
+    #[test]
+    fn reports_carry_pdfs_of_the_grid_and_finite_numbers() {
+        let estimate = |pdf: Option<Vec<f64>>, entropy: f64| Estimate {
+            estimator: EstimatorKind::Lifo,
+            target: 0,
+            map: Vec2::default(),
+            mean: Vec2::default(),
+            cov: [1.0, 0.0, 0.0, 1.0],
+            entropy,
+            true_cell_mass: 0.1,
+            diverged: false,
+            cb_pairs: 0,
+            cb_bytes: 0,
+            stored_lag: 0,
+            lost_pairs: 0,
+            sent_bytes: 0,
+            recv_bytes: 0,
+            pdf,
+        };
+        let up = |e: Estimate| {
+            Upward::Report(Report { header: header(0, 1), pose: Pose::default(), readings: vec![], estimates: vec![e], inbox: Inbox::default() })
+        };
+        assert_eq!(check_upward(&up(estimate(Some(vec![0.25; 4]), 1.0)), &ctx(), 0), Ok(()));
+        assert_eq!(
+            check_upward(&up(estimate(Some(vec![0.5; 2]), 1.0)), &ctx(), 0),
+            Err(Invalid::PdfSize { found: 2, expected: 4 })
+        );
+        assert_eq!(check_upward(&up(estimate(None, f64::NAN)), &ctx(), 0), Err(Invalid::NonFinite("estimate")));
+        assert_eq!(
+            check_upward(&up(estimate(None, 1.0)), &ctx(), 1),
+            Err(Invalid::WrongSender { owner: 1, found: 0 })
+        );
+    }
+}
