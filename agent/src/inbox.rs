@@ -4,7 +4,7 @@
 
 use protocol::agent_to_agent::AgentMessage;
 use protocol::agent_to_orchestrator::Inbox;
-use protocol::orchestrator_to_agent::Tick;
+use protocol::orchestrator_to_agent::{ClockMode, Tick};
 use protocol::validate::{check_agent_message, Context, Invalid};
 use protocol::{decode, AgentId};
 
@@ -29,9 +29,11 @@ pub struct Sorted {
 
 /// Sorts one step's arrivals into accepted messages, held ones and counted
 /// drops. Lockstep: a message is accepted only if it was sent at step
-/// `k - 1` over a link that was up then (`tick.links_in`). At most one
-/// message per sender is kept; extra copies count as invalid.
-pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, stats: &mut Inbox) -> Sorted {
+/// `k - 1` over a link that was up then (`tick.links_in`), and at most one
+/// per sender (extra copies count as invalid). Realtime: a late message
+/// (any step before `k`) is accepted at the first step it reaches, over a
+/// link that is up then.
+pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode, stats: &mut Inbox) -> Sorted {
     let expected_step = tick.header.step.saturating_sub(1);
     let mut accepted: Vec<Accepted> = Vec::new();
     let mut held = Vec::new();
@@ -56,7 +58,11 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, stats: &mut Inbo
             held.push(arrival);
             continue;
         }
-        if message.header.step != expected_step {
+        let on_time = match clock {
+            ClockMode::Lockstep => message.header.step == expected_step,
+            ClockMode::Realtime => message.header.step < tick.header.step,
+        };
+        if !on_time {
             stats.wrong_step += 1;
             continue;
         }
@@ -64,14 +70,17 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, stats: &mut Inbo
             stats.link_down += 1;
             continue;
         }
-        if accepted.iter().any(|a| a.from == arrival.owner) {
+        let duplicate = |a: &Accepted| {
+            a.from == arrival.owner && (clock == ClockMode::Lockstep || a.message.header.step == message.header.step)
+        };
+        if accepted.iter().any(duplicate) {
             stats.invalid += 1;
             continue;
         }
         stats.accepted += 1;
         accepted.push(Accepted { from: arrival.owner, message, bytes: arrival.bytes.len() });
     }
-    accepted.sort_by_key(|a| a.from);
+    accepted.sort_by_key(|a| (a.from, a.message.header.step));
     Sorted { accepted, held }
 }
 
@@ -128,7 +137,7 @@ mod tests {
             arrival(1, message(SWARM, 1, 5, 1)),          // next step's: held
         ];
         let mut stats = Inbox::default();
-        let got = sort(arrivals, &tick(5, vec![1]), &ctx(), &mut stats);
+        let got = sort(arrivals, &tick(5, vec![1]), &ctx(), ClockMode::Lockstep, &mut stats);
         assert_eq!(got.accepted.len(), 1);
         assert_eq!(got.accepted[0].from, 1);
         assert_eq!(got.held.len(), 1);
@@ -158,7 +167,23 @@ mod tests {
             }])],
         });
         let mut stats = Inbox::default();
-        assert!(sort(vec![arrival(1, bytes)], &tick(2, vec![1]), &ctx(), &mut stats).accepted.is_empty());
+        assert!(sort(vec![arrival(1, bytes)], &tick(2, vec![1]), &ctx(), ClockMode::Lockstep, &mut stats).accepted.is_empty());
+        assert_eq!(stats.invalid, 1);
+    }
+
+    #[test]
+    fn realtime_takes_late_messages_once_each() {
+        let arrivals = vec![
+            arrival(1, message(SWARM, 1, 2, 1)),
+            arrival(1, message(SWARM, 1, 4, 1)),
+            arrival(1, message(SWARM, 1, 4, 1)),
+            arrival(1, message(SWARM, 1, 5, 1)),
+        ];
+        let mut stats = Inbox::default();
+        let got = sort(arrivals, &tick(5, vec![1]), &ctx(), ClockMode::Realtime, &mut stats);
+        let steps: Vec<u32> = got.accepted.iter().map(|a| a.message.header.step).collect();
+        assert_eq!(steps, [2, 4]);
+        assert_eq!(got.held.len(), 1);
         assert_eq!(stats.invalid, 1);
     }
 }

@@ -100,7 +100,7 @@ impl Agent {
         let k = tick.header.step;
         let mut stats = Inbox::default();
         arrivals.splice(0..0, std::mem::take(&mut self.held));
-        let sorted = inbox::sort(arrivals, tick, &self.ctx, &mut stats);
+        let sorted = inbox::sort(arrivals, tick, &self.ctx, self.spec.clock, &mut stats);
         self.held = sorted.held;
         let accepted = sorted.accepted;
 
@@ -186,6 +186,7 @@ pub fn run(spec: AgentSpec, transport: &mut dyn Transport) -> Result<Exit, RunEr
     transport.send_up(&encode(&Upward::Ready { header: agent.header(0), pid: std::process::id() }))?;
     info!(steps = agent.spec.steps, "ready");
     let parent = std::os::unix::process::parent_id();
+    let mut last_step = 0;
     loop {
         let bytes = match transport.next_command(IDLE_CHECK)? {
             Wake::Command(bytes) => bytes,
@@ -208,6 +209,13 @@ pub fn run(spec: AgentSpec, transport: &mut dyn Transport) -> Result<Exit, RunEr
         match command {
             Command::Shutdown(_) => return Ok(Exit::Shutdown),
             Command::Tick(tick) => {
+                // A restarted agent starts at `first_step`; a repeated or
+                // stale tick is never run twice.
+                if tick.header.step < agent.spec.first_step || tick.header.step <= last_step {
+                    warn!(step = tick.header.step, "ignored a stale tick");
+                    continue;
+                }
+                last_step = tick.header.step;
                 let _step = info_span!("step", k = tick.header.step).entered();
                 let arrivals = transport.drain_peers();
                 let out = match agent.step(&tick, arrivals) {

@@ -27,6 +27,7 @@ fn spec(agent: u16) -> AgentSpec {
         fifo: FifoOptions::default(),
         clock: ClockMode::Lockstep,
         first_step: 1,
+        previous_last_step: 0,
         limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
     }
 }

@@ -89,7 +89,7 @@ fn alive(swarm: SwarmId) -> Result<bool, CleanError> {
     let node = iox::node(swarm, "swarm-clean", SignalHandlingMode::Disabled).map_err(|e| inspect(e.to_string()))?;
     let _ = node.try_cleanup_dead_nodes();
     let mut others = 0;
-    let me = node.id().clone();
+    let me = *node.id();
     let config = node.config().clone();
     Node::<iox::Svc>::list(&config, |state| {
         if let NodeState::Alive(view) = &state {

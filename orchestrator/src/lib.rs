@@ -6,6 +6,7 @@ pub mod bus;
 pub mod clean;
 pub mod clock;
 pub mod config;
+pub mod control;
 pub mod links;
 pub mod record;
 pub mod run;

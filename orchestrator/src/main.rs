@@ -17,6 +17,7 @@ fn main() -> ExitCode {
             cli::run::main(&args)
         }
         Command::Check(args) => cli::check::main(&args),
+        Command::Ctl(args) => cli::ctl::main(&args),
         Command::Clean(args) => {
             agent::process::init_tracing();
             cli::clean::main(&args)

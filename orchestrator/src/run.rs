@@ -12,9 +12,10 @@ use tokio::sync::oneshot;
 
 use crate::bus::Bus;
 use crate::clock::{self, Clock, ClockError};
+use crate::control::server::Server;
 use crate::record::{Record, RecordError};
 use crate::scenario::Scenario;
-use crate::supervise::{AgentProgram, Lifecycle, SpawnError, Supervisor};
+use crate::supervise::{AgentProgram, ClockInput, SpawnError, Supervisor, SupervisorRequest};
 
 /// How long agents get to exit after the last step before they are killed.
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(3);
@@ -45,8 +46,8 @@ pub enum RunError {
     Spawn(#[from] SpawnError),
     #[error("cannot set up the shared-memory transport: {0}")]
     Transport(String),
-    #[error("centralised filter: {0}")]
-    Baseline(String),
+    #[error("cannot open the control socket: {0}")]
+    Control(std::io::Error),
     #[error("cannot find the agent program: {0}")]
     Program(std::io::Error),
     #[error("the clock thread failed: {0}")]
@@ -108,7 +109,8 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     std::fs::create_dir_all(&log_dir).map_err(|source| RecordError { path: log_dir.clone(), source })?;
     record.write_json("run.json", &run_json(&scenario, swarm, &program, &[]))?;
 
-    let (life_tx, life_rx) = mpsc::channel::<Lifecycle>();
+    let (life_tx, life_rx) = mpsc::channel::<ClockInput>();
+    let (sup_tx, mut sup_rx) = tokio::sync::mpsc::unbounded_channel::<SupervisorRequest>();
     let (ready_tx, ready_rx) = oneshot::channel::<Result<(), String>>();
     let (pids_tx, pids_rx) = mpsc::channel::<Vec<u32>>();
     let (done_tx, done_rx) = oneshot::channel::<()>();
@@ -116,7 +118,8 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
 
     let clock_scenario = scenario.clone();
     let clock_program = program.clone();
-    let period = opts.rate.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
+    let rate = opts.rate.or(scenario.rate);
+    let period = rate.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
     let progress = progress_bar(scenario.steps, opts.progress);
     let thread = std::thread::Builder::new()
         .name("clock".into())
@@ -137,15 +140,14 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             };
             record.write_json("run.json", &run_json(&scenario, swarm, &clock_program, &pids))?;
             let started = Instant::now();
-            let mut clock = Clock::new(&scenario, swarm, bus, record, life_rx, period, progress.clone())
-                .map_err(|e| RunError::Baseline(e.to_string()))?;
+            let mut clock = Clock::new(&scenario, swarm, bus, record, life_rx, sup_tx, period, progress.clone())?;
             clock.await_ready(&pids)?;
             let mut outcome = clock.run()?;
             progress.finish_and_clear();
             let _ = done_tx.send(());
             // Children exit (or are killed) now; record how each one ended.
             let _ = reaped_rx.recv();
-            while let Ok(event) = outcome.life.try_recv() {
+            while let Ok(event) = outcome.inputs.try_recv() {
                 clock::record_lifecycle(&mut outcome.record, &mut outcome.score, outcome.steps_completed, true, event)?;
             }
             let cleaned = outcome.bus.cleanup_dead();
@@ -196,15 +198,31 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
         return Err(e.into());
     }
     let _ = pids_tx.send(supervisor.pids());
+    let server = Server::start(&dir, life_tx.clone()).map_err(RunError::Control);
+    if let Err(e) = &server {
+        tracing::warn!("no live control for this run: {e}");
+    }
 
     let mut done_rx = done_rx;
-    tokio::select! {
-        _ = &mut done_rx => {}
-        _ = tokio::signal::ctrl_c() => {
-            let _ = life_tx.send(Lifecycle::Stop);
-            let _ = done_rx.await;
+    loop {
+        tokio::select! {
+            _ = &mut done_rx => break,
+            _ = tokio::signal::ctrl_c() => {
+                let _ = life_tx.send(ClockInput::Stop);
+            }
+            Some(request) = sup_rx.recv() => match request {
+                SupervisorRequest::Kill { agent } => supervisor.kill(agent),
+                SupervisorRequest::Restart { agent, spec } => {
+                    let input = match supervisor.spawn(&program, agent, spec, &log_dir, life_tx.clone()).await {
+                        Ok(pid) => ClockInput::Started { agent, pid },
+                        Err(e) => ClockInput::StartFailed { agent, reason: e.to_string() },
+                    };
+                    let _ = life_tx.send(input);
+                }
+            },
         }
     }
+    drop(server);
     supervisor.reap_all(SHUTDOWN_GRACE).await;
     drop(life_tx);
     let _ = reaped_tx.send(());

@@ -4,31 +4,39 @@
 
 use std::time::Duration;
 
-use protocol::orchestrator_to_agent::{AgentSpec, EstimatorKind, TargetModel, TransportLimits};
+use protocol::control::Action;
+use protocol::orchestrator_to_agent::{
+    AgentSpec, EstimatorKind, FifoOptions, TargetModel, TransportLimits,
+};
 use protocol::sensor::{SensorModel, SensorSpec};
 use protocol::{AgentId, GridSpec, Step, SwarmId};
 use serde::{Serialize, Serializer};
 use serde_json::{json, Map, Value};
 
-pub use crate::links::Network;
+use crate::links::control::LinkControl;
+pub use crate::links::{Network, Topology};
 pub use crate::world::Motion;
 
-/// How steps are paced.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ClockMode {
-    /// Step `k+1` starts when every live agent reported step `k`, or when
-    /// the step timeout passes (RUNTIME.md, Clock).
-    Lockstep,
+/// How steps are paced: protocol's own type, so what the agents are told
+/// is what the clock does.
+pub use protocol::orchestrator_to_agent::ClockMode;
+
+/// The name of a clock mode in configs and `run.json`.
+pub fn clock_name(mode: ClockMode) -> &'static str {
+    match mode {
+        ClockMode::Lockstep => "lockstep",
+        ClockMode::Realtime => "realtime",
+    }
 }
 
-impl ClockMode {
-    /// The name in configs and `run.json`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            ClockMode::Lockstep => "lockstep",
-        }
-    }
+/// One action of the scenario's `[[actions]]`, or the undoing of one that
+/// has a `for` (which the config expands into its own entry).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduledAction {
+    /// It takes effect at this step, before the step's links are made:
+    /// the links of step `at` already reflect it.
+    pub at: Step,
+    pub action: Action,
 }
 
 /// The filters' initial PDF.
@@ -74,6 +82,10 @@ pub struct Scenario {
     /// Steps `1..=steps` are run.
     pub steps: Step,
     pub clock: ClockMode,
+    /// Steps per second: the pace of a realtime clock (always given), or an
+    /// upper bound on a lockstep one's (`None`: as fast as the agents go).
+    /// Positive and finite. The command line's `--rate` replaces it.
+    pub rate: Option<f64>,
     /// Lockstep: how long to wait for a step's reports before recording
     /// the laggards as missing it.
     pub step_timeout_ms: u64,
@@ -81,12 +93,19 @@ pub struct Scenario {
     pub grid: GridSpec,
     /// Every agent runs all of these, in this order; no duplicates.
     pub estimators: Vec<EstimatorKind>,
+    /// Options of the FIFO estimator (the defaults unless `fifo` is listed
+    /// and `[estimation] fifo` sets them).
+    pub fifo: FifoOptions,
     /// At least one; ids are indices.
     pub robots: Vec<RobotSpec>,
     /// At least one; ids are indices.
     pub targets: Vec<TargetSpec>,
     /// Checked against `robots.len()`.
     pub network: Network,
+    /// Sorted by step (stable: at one step, undoings first, then the
+    /// config's entries in file order); every robot and link they name
+    /// exists, every step is in `1..=steps`.
+    pub actions: Vec<ScheduledAction>,
     /// Steps at which full PDFs are written to `pdf/`, ascending, no
     /// duplicates, each in `1..=steps`.
     pub pdf_steps: Vec<Step>,
@@ -121,6 +140,18 @@ impl Scenario {
         self.targets.iter().map(|t| t.model).collect()
     }
 
+    /// The link overrides of a fresh run, seeded from the run seed.
+    pub fn link_control(&self) -> LinkControl {
+        LinkControl::new(self.n_robots(), self.seed)
+    }
+
+    /// The scheduled actions taking effect at `step`, in order.
+    pub fn actions_at(&self, step: Step) -> &[ScheduledAction] {
+        let from = self.actions.partition_point(|a| a.at < step);
+        let to = self.actions.partition_point(|a| a.at <= step);
+        &self.actions[from..to]
+    }
+
     /// What agent `agent` is told at launch.
     pub fn agent_spec(&self, swarm: SwarmId, agent: AgentId, limits: TransportLimits) -> AgentSpec {
         AgentSpec {
@@ -132,20 +163,22 @@ impl Scenario {
             sensors: self.sensors(),
             targets: self.target_models(),
             estimators: self.estimators.clone(),
-            fifo: protocol::orchestrator_to_agent::FifoOptions::default(),
-            clock: match self.clock {
-                ClockMode::Lockstep => protocol::orchestrator_to_agent::ClockMode::Lockstep,
-            },
+            fifo: self.fifo,
+            clock: self.clock,
+            // A restarted agent's spec sets its own first step.
             first_step: 1,
+            previous_last_step: 0,
             limits,
         }
     }
 
     /// The resolved scenario in `run.json`'s shape (RECORD.md): `name`,
-    /// `seed`, `steps`, `clock`, `step_timeout_ms`, `grid`, `estimators`,
-    /// `prior`, `network`, `record.pdf_steps`, `agents` (`id`, `sensor`,
-    /// `estimators`, `motion`) and `targets` (`id`, `motion`, `model`). The
-    /// run adds `version` and each agent's `pid`.
+    /// `seed`, `steps`, `clock`, `rate` (when set), `step_timeout_ms`,
+    /// `grid`, `estimators`, `fifo` (`trimming`, `window`), `prior`,
+    /// `network` (its topology's parameters, `loss` when set), `actions`
+    /// (as [`action_json`] with `at`), `record.pdf_steps`, `agents` (`id`,
+    /// `sensor`, `estimators`, `motion`) and `targets` (`id`, `motion`,
+    /// `model`). The run adds `version` and each agent's `pid`.
     pub fn record_json(&self) -> Value {
         let estimators: Vec<&str> = self.estimators.iter().map(EstimatorKind::name).collect();
         let agents: Vec<Value> = self
@@ -167,20 +200,35 @@ impl Scenario {
             .enumerate()
             .map(|(id, t)| json!({ "id": id, "motion": t.motion, "model": model_json(&t.model) }))
             .collect();
-        json!({
+        let actions: Vec<Value> = self
+            .actions
+            .iter()
+            .map(|a| {
+                let mut v = action_json(&a.action);
+                v["at"] = a.at.into();
+                v
+            })
+            .collect();
+        let mut v = json!({
             "name": self.name,
             "seed": self.seed,
             "steps": self.steps,
-            "clock": self.clock,
+            "clock": clock_name(self.clock),
             "step_timeout_ms": self.step_timeout_ms,
             "grid": grid_json(&self.grid),
             "estimators": estimators,
+            "fifo": { "trimming": self.fifo.trimming, "window": self.fifo.window },
             "prior": self.prior,
             "network": self.network,
+            "actions": actions,
             "record": { "pdf_steps": self.pdf_steps },
             "agents": agents,
             "targets": targets,
-        })
+        });
+        if let Some(rate) = self.rate {
+            v["rate"] = rate.into();
+        }
+        v
     }
 }
 
@@ -189,6 +237,31 @@ impl Serialize for Scenario {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         self.record_json().serialize(s)
     }
+}
+
+/// An action as in configs and `events.jsonl`: `{"do": "link-down",
+/// "link": [1, 2], "oneway": false}`, `{"do": "isolate", "agent": 3}`,
+/// `{"do": "partition", "groups": [[0, 1], [2]]}`, `{"do": "loss", "p": 0.3,
+/// "link": null, "oneway": false}`, `{"do": "heal"}`, ...
+pub fn action_json(action: &Action) -> Value {
+    let mut v = json!({ "do": action.name() });
+    match action {
+        Action::LinkDown { a, b, oneway } | Action::LinkUp { a, b, oneway } => {
+            v["link"] = json!([a, b]);
+            v["oneway"] = (*oneway).into();
+        }
+        Action::Isolate { agent } | Action::Kill { agent } | Action::Restart { agent } => {
+            v["agent"] = (*agent).into();
+        }
+        Action::Partition { groups } => v["groups"] = json!(groups),
+        Action::Loss { p, link, oneway } => {
+            v["p"] = (*p).into();
+            v["link"] = link.map_or(Value::Null, |(a, b)| json!([a, b]));
+            v["oneway"] = (*oneway).into();
+        }
+        Action::Heal | Action::Pause | Action::Resume | Action::Status => {}
+    }
+    v
 }
 
 /// A sensor as in `run.json`: `kind`, its noise fields, and `max_range`,
@@ -239,6 +312,25 @@ pub fn grid_json(g: &GridSpec) -> Value {
 mod tests {
     use super::*;
     use protocol::sensor::SensorDomain;
+
+    #[test]
+    fn action_json_shapes() {
+        assert_eq!(
+            action_json(&Action::LinkDown { a: 1, b: 2, oneway: true }),
+            json!({"do": "link-down", "link": [1, 2], "oneway": true})
+        );
+        assert_eq!(action_json(&Action::Kill { agent: 3 }), json!({"do": "kill", "agent": 3}));
+        assert_eq!(
+            action_json(&Action::Partition { groups: vec![vec![0, 1], vec![2]] }),
+            json!({"do": "partition", "groups": [[0, 1], [2]]})
+        );
+        assert_eq!(
+            action_json(&Action::Loss { p: 0.5, link: None, oneway: false }),
+            json!({"do": "loss", "p": 0.5, "link": null, "oneway": false})
+        );
+        assert_eq!(action_json(&Action::Heal), json!({"do": "heal"}));
+        assert_eq!(clock_name(ClockMode::Realtime), "realtime");
+    }
 
     #[test]
     fn sensor_json_shapes() {

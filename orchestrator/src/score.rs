@@ -8,7 +8,7 @@ use protocol::agent_to_orchestrator::{Estimate, Inbox, Report};
 use protocol::{AgentId, Step};
 use serde_json::{json, Value};
 
-use crate::links::LinkSet;
+use crate::links::{fjsc, LinkSet};
 use crate::record::{CF, CF_AGENT};
 use crate::scenario::Scenario;
 use crate::world::WorldState;
@@ -40,6 +40,8 @@ pub struct Scoreboard {
     estimators: Vec<String>,
     /// What the agents' inboxes did with every message, summed.
     inbox: Inbox,
+    /// The link set of every step, for the connectivity figures.
+    links: Vec<LinkSet>,
 }
 
 fn mean_error_entropy<'a>(estimates: impl Iterator<Item = &'a Estimate>, state: &WorldState) -> (f64, f64) {
@@ -66,6 +68,7 @@ impl Scoreboard {
     }
 
     pub fn step(&mut self, k: Step, reports: &BTreeMap<AgentId, Report>, state: &WorldState, links: &LinkSet) {
+        self.links.push(links.clone());
         for (agent, report) in reports {
             let i = &report.inbox;
             self.inbox.accepted += i.accepted;
@@ -151,6 +154,13 @@ impl Scoreboard {
             "wall_time_s": wall_time_s,
             "steps_completed": steps_completed,
             "agents_lost": lost,
+            "topology": {
+                // Definition 1: the smallest T such that the union of every
+                // T consecutive link sets is strongly connected.
+                "frequently_jointly_strongly_connected": fjsc::is_fjsc(&self.links),
+                "interval_bound_t_u": fjsc::interval_bound(&self.links),
+                "dissemination_bound_n_t_u": fjsc::dissemination_bound(&self.links),
+            },
             "messages": {
                 "accepted": self.inbox.accepted,
                 "dropped_link_down": self.inbox.link_down,

@@ -13,12 +13,27 @@ use tokio::process::Command;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
-/// What happened to a child process, for the clock to record.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Lifecycle {
+/// What the clock thread is told from outside it: process lifecycle,
+/// Ctrl-C, and live control requests.
+#[derive(Debug)]
+pub enum ClockInput {
     Exited { agent: AgentId, pid: u32, code: Option<i32>, signal: Option<i32> },
+    /// A (re)started agent process is running.
+    Started { agent: AgentId, pid: u32 },
+    /// A restart failed before the process ran.
+    StartFailed { agent: AgentId, reason: String },
     /// The user asked the run to stop (Ctrl-C).
     Stop,
+    /// `swarm ctl`: answer on `reply`.
+    Control { action: protocol::control::Action, reply: oneshot::Sender<protocol::control::ControlReply> },
+}
+
+/// What the clock asks of the supervisor.
+#[derive(Debug)]
+pub enum SupervisorRequest {
+    Kill { agent: AgentId },
+    /// Start agent `agent` again with this (encoded) spec.
+    Restart { agent: AgentId, spec: Vec<u8> },
 }
 
 /// How agents are started: the `agent` binary beside `swarm`, or, when it
@@ -55,6 +70,7 @@ pub enum SpawnError {
 }
 
 struct Child {
+    agent: AgentId,
     pid: u32,
     kill: Option<oneshot::Sender<()>>,
     watch: JoinHandle<()>,
@@ -74,7 +90,7 @@ impl Supervisor {
         agent: AgentId,
         spec: Vec<u8>,
         log_dir: &Path,
-        events: Sender<Lifecycle>,
+        events: Sender<ClockInput>,
     ) -> Result<u32, SpawnError> {
         let log_path = log_dir.join(format!("agent-{agent}.log"));
         let log = std::fs::File::create(&log_path).map_err(|source| SpawnError::Log { path: log_path.clone(), source })?;
@@ -111,14 +127,23 @@ impl Supervisor {
                 }
                 Err(_) => (None, None),
             };
-            let _ = events.send(Lifecycle::Exited { agent, pid, code, signal });
+            let _ = events.send(ClockInput::Exited { agent, pid, code, signal });
         });
-        self.children.push(Child { pid, kill: Some(kill), watch });
+        self.children.push(Child { agent, pid, kill: Some(kill), watch });
         Ok(pid)
     }
 
     pub fn pids(&self) -> Vec<u32> {
         self.children.iter().map(|c| c.pid).collect()
+    }
+
+    /// SIGKILLs agent `agent`'s current process; its watch reports the exit.
+    pub fn kill(&mut self, agent: AgentId) {
+        for child in self.children.iter_mut().filter(|c| c.agent == agent) {
+            if let Some(kill) = child.kill.take() {
+                let _ = kill.send(());
+            }
+        }
     }
 
     /// Gives every child `grace` to exit by itself, then kills the rest, and

@@ -11,8 +11,11 @@
 use std::path::{Path, PathBuf};
 
 use orchestrator::config::{self, ConfigError};
-use orchestrator::links::Network;
+use orchestrator::links::switching::{fig3_12, Order};
+use orchestrator::links::{fjsc, Network, Topology};
+use orchestrator::scenario::Scenario;
 use orchestrator::world::{Motion, World};
+use protocol::orchestrator_to_agent::{ClockMode, EstimatorKind};
 use protocol::sensor::SensorModel;
 use protocol::Vec2;
 
@@ -62,7 +65,7 @@ fn section_3_3_5_scenarios() {
         let s = load(name);
         assert_eq!(s.robots.len(), 6, "{name}");
         assert_eq!(s.targets.len(), 1, "{name}");
-        assert_eq!(s.network, Network::Ring, "{name}");
+        assert_eq!(s.network, Network::from(Topology::Ring), "{name}");
         assert_eq!(
             (s.grid.x_min, s.grid.x_max, s.grid.y_min, s.grid.y_max),
             (0.0, 100.0, 0.0, 100.0)
@@ -110,6 +113,94 @@ fn section_3_3_5_scenarios() {
         assert!(st.targets.iter().all(|&p| inside(p)));
         assert!(st.robots.iter().all(|p| inside(p.position())));
     }
+}
+
+fn load(name: &str) -> Scenario {
+    config::load(&shipped_dir().join(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Everything of the scenario stays in the field at every step.
+fn stays_inside(s: &Scenario) {
+    let world = World::new(s);
+    let g = s.grid;
+    let inside = |p: Vec2| p.x >= g.x_min && p.x <= g.x_max && p.y >= g.y_min && p.y <= g.y_max;
+    for k in 1..=s.steps {
+        let st = world.state(k);
+        assert!(st.targets.iter().all(|&p| inside(p)), "{}: step {k}", s.name);
+        assert!(st.robots.iter().all(|p| inside(p.position())), "{}: step {k}", s.name);
+    }
+}
+
+/// The set-up of section 3.4.6: six robots (three range-only with sigma 5,
+/// three bearing-only with sigma 0.5), a 100 m x 100 m field on a 100 x 100
+/// grid, 50 steps, and the four topologies of Fig. 3.12 in a random
+/// sequence that is frequently jointly strongly connected: none of its
+/// graphs connected alone, every few steps jointly, and soon enough that
+/// Theorem 2's N*T_u is within the run, for this seed and others.
+#[test]
+fn section_3_4_6_scenarios() {
+    for name in ["switching6-three-targets.toml", "switching6-static.toml"] {
+        let s = load(name);
+        assert_eq!(s.robots.len(), 6, "{name}");
+        assert_eq!(
+            (s.grid.x_min, s.grid.x_max, s.grid.y_min, s.grid.y_max),
+            (0.0, 100.0, 0.0, 100.0)
+        );
+        assert_eq!((s.grid.nx, s.grid.ny, s.steps), (100, 100, 50), "{name}");
+        assert_eq!(s.clock, ClockMode::Lockstep);
+        let mut kinds: Vec<(&str, f64)> = s
+            .robots
+            .iter()
+            .map(|r| match r.sensor.model {
+                SensorModel::Range { sigma } => ("range", sigma),
+                SensorModel::Bearing { sigma } => ("bearing", sigma),
+                other => panic!("{name}: unexpected sensor {other:?}"),
+            })
+            .collect();
+        kinds.sort_by(|a, b| a.0.cmp(b.0));
+        assert_eq!(kinds, [[("bearing", 0.5); 3], [("range", 5.0); 3]].concat(), "{name}");
+        let Topology::Switching(sw) = &s.network.topology else {
+            panic!("{name}: {:?}", s.network)
+        };
+        assert_eq!(
+            (sw.preset.as_deref(), sw.dwell, sw.order),
+            (Some("fig3.12"), 1, Order::Shuffled)
+        );
+        assert_eq!(sw.graphs, fig3_12());
+        assert!(s.network.loss.is_none() && s.actions.is_empty());
+        stays_inside(&s);
+
+        for seed in [None, Some(2), Some(3), Some(99)] {
+            let s = config::load_with(&shipped_dir().join(name), seed, None).unwrap();
+            let world = World::new(&s);
+            let seq = s.network.sequence(s.steps, |k| world.state(k).robots);
+            assert!(seq.iter().all(|l| !l.is_strongly_connected()), "{name}: a connected step");
+            let t =
+                fjsc::interval_bound(&seq).unwrap_or_else(|| panic!("{name} {seed:?}: not FJSC"));
+            assert!((4..=7).contains(&t), "{name} {seed:?}: T_u = {t}");
+            let bound = fjsc::dissemination_bound(&seq).unwrap();
+            assert!(bound <= 42 && bound < s.steps as usize, "{name}: N T_u = {bound}");
+            // Pairs of the first steps reach every robot within (N-1) T_u.
+            for start in 1..=5 {
+                let d = fjsc::worst_delay(&seq, start).unwrap();
+                assert!(d as usize <= 5 * t, "{name} {seed:?}: delay {d} from step {start}");
+            }
+        }
+    }
+
+    let moving = load("switching6-three-targets.toml");
+    assert_eq!(moving.estimators, vec![EstimatorKind::Fifo]);
+    let paths: Vec<&str> = moving.targets.iter().map(|t| t.motion.kind()).collect();
+    assert_eq!(paths, ["linear", "sinusoid", "circle"]);
+    assert!(moving.robots.iter().all(|r| !r.motion.is_static()));
+    // "Slowly": under half a metre per step.
+    assert!(moving.robots.iter().all(|r| r.motion.max_step_length(moving.steps) < 0.5));
+
+    let fixed = load("switching6-static.toml");
+    assert_eq!(fixed.estimators, vec![EstimatorKind::Fifo, EstimatorKind::Lifo]);
+    assert_eq!(fixed.targets.len(), 1);
+    assert!(fixed.targets[0].motion.is_static());
+    assert!(fixed.robots.iter().all(|r| r.motion.is_static()));
 }
 
 /// `(key, reason)` from a fixture's `# expect:` and `# reason:` lines.

@@ -107,6 +107,11 @@ pub struct AgentSpec {
     /// The first step this process takes: 1, or later for an agent
     /// restarted mid-run (it starts from its prior and catches up).
     pub first_step: Step,
+    /// For a restarted agent: the last step its previous process reported
+    /// (0 if none). The steps between it and `first_step` are ones at which
+    /// no incarnation measured anything; FIFO files empty pairs for them so
+    /// that the other robots' stored PDFs can move past them.
+    pub previous_last_step: Step,
     pub limits: TransportLimits,
 }
 

@@ -8,7 +8,7 @@ use crate::common::*;
 #[test]
 fn a_killed_agent_is_noticed_and_the_run_completes() {
     let out = out_dir("kill");
-    let mut child = spawn("ring6-static-hetero.toml", &out, &["--steps", "30", "--rate", "10"]);
+    let child = spawn("ring6-static-hetero.toml", &out, &["--steps", "30", "--rate", "10"]);
     wait_for("step 5", Duration::from_secs(60), || last_step(&out) >= 5);
     let run_json = json(&out.join("run.json"));
     let pids = agent_pids(&run_json);

@@ -4,7 +4,10 @@
 mod common;
 
 mod bad_input;
+mod control;
 mod determinism;
 mod faults;
+mod fifo;
 mod lifo_product;
+mod likelihood;
 mod record;

@@ -1,12 +1,21 @@
-//! Why a LIFO filter could not be built or could not run a step.
+//! Why a DBF (LIFO or FIFO) or its buffer could not be built or could not
+//! run a step.
 
 use protocol::{AgentId, Step, TargetId};
 
 use crate::filter::{PdfError, PredictError};
 use crate::sensor::SensorError;
 
-/// [`LifoDbf::new`](super::LifoDbf::new) and its prior setter refused
-/// their inputs.
+/// A pair named a robot the swarm does not have.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("pair of agent {agent} in a swarm of {n} robots")]
+pub struct BufferError {
+    pub agent: AgentId,
+    pub n: usize,
+}
+
+/// [`LifoDbf::new`](super::LifoDbf::new), [`FifoDbf::new`](super::FifoDbf::new)
+/// and their prior setters refused their inputs.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BuildError {
     /// There are no sensors, hence no robots.
@@ -36,9 +45,16 @@ pub enum BuildError {
     /// Priors can only be set before the first step.
     #[error("a prior cannot be set after step {0}")]
     AlreadyRunning(Step),
+    /// A FIFO window of 0 steps would drop even the own pair of the step.
+    #[error("a FIFO window must be at least one step")]
+    ZeroWindow,
+    /// Steps start at 1; a restarted agent's first step is later.
+    #[error("first step 0: steps start at 1")]
+    FirstStep,
 }
 
-/// [`LifoDbf::step`](super::LifoDbf::step) refused to run.
+/// [`LifoDbf::step`](super::LifoDbf::step) or
+/// [`FifoDbf::step`](super::FifoDbf::step) refused to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum StepError {
     /// Steps must increase (they may skip, never repeat or go back).

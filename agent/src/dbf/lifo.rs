@@ -6,13 +6,7 @@
 use protocol::agent_to_agent::Pair;
 use protocol::AgentId;
 
-/// A pair named a robot the swarm does not have.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("pair of agent {agent} in a swarm of {n} robots")]
-pub struct BufferError {
-    pub agent: AgentId,
-    pub n: usize,
-}
+pub use super::error::BufferError;
 
 /// The CB of one robot in a swarm of `N`: slot `j` holds robot `j`'s latest
 /// pair known here, if any.

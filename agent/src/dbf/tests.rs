@@ -145,7 +145,7 @@ proptest! {
 
 // ---- the filter -------------------------------------------------------
 
-const FIELD: f64 = 20.0;
+pub(super) const FIELD: f64 = 20.0;
 
 fn grid() -> Grid {
     Grid::new(GridSpec { x_min: 0.0, x_max: FIELD, y_min: 0.0, y_max: FIELD, nx: 24, ny: 24 })
@@ -232,7 +232,12 @@ fn run_lifo(graph: &Graph, sc: &Scenario, model: TargetModel, k_max: Step) -> Ve
 
 /// `ln L(z | x)` up to a constant, written out independently of the sensor
 /// module: Gaussian in range, Gaussian in the wrapped bearing difference.
-fn reference_log_likelihood(spec: &SensorSpec, pose: Pose, reading: Reading, x: Vec2) -> f64 {
+pub(super) fn reference_log_likelihood(
+    spec: &SensorSpec,
+    pose: Pose,
+    reading: Reading,
+    x: Vec2,
+) -> f64 {
     let Reading::Scalar(z) = reading else { panic!("unlimited sensors always detect") };
     let (dx, dy) = (x.x - pose.x, x.y - pose.y);
     match spec.model {

@@ -69,6 +69,14 @@ fn service_name(name: &str) -> Result<ServiceName, SetupError> {
     ServiceName::new(name).map_err(|e| service_error(name, e))
 }
 
+/// How many past samples a subscriber that connects late is handed. Agent
+/// buffers keep their last message, so a restarted agent hears its
+/// neighbours' latest buffers at once; commands and reports keep none (a
+/// restarted agent must never act on its predecessor's last tick).
+fn history(name: &str) -> usize {
+    usize::from(name.ends_with("/buffer"))
+}
+
 /// A byte-slice publish-subscribe service, sized for `n_agents`.
 /// `subscribers` is how many processes listen to it in normal operation.
 pub fn bytes_service(
@@ -85,7 +93,7 @@ pub fn bytes_service(
         .max_subscribers(subscribers + SPARE)
         .max_nodes(n_agents + 1 + SPARE)
         .subscriber_max_buffer_size(limits.subscriber_buffer as usize)
-        .history_size(0)
+        .history_size(history(name))
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| service_error(name, e))

@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod clean;
+pub mod ctl;
 pub mod run;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +22,7 @@ pub enum Command {
     Run(run::Args),
     Check(check::Args),
     Clean(clean::Args),
+    Ctl(ctl::Args),
     /// Run as one agent (used by `swarm run` when no `agent` binary sits
     /// beside `swarm`); reads its spec from stdin.
     #[command(hide = true)]

@@ -1,7 +1,7 @@
 //! Range checks. Each is written as "the value is in range" so that NaN,
 //! which fails every comparison, fails the check.
 
-use protocol::Vec2;
+use protocol::{AgentId, Vec2};
 
 use super::key::{Key, Problem};
 use super::raw::RawPoint;
@@ -52,6 +52,35 @@ pub(crate) fn int_in(key: &Key, v: i64, lo: i64, hi: i64) -> Checked<i64> {
     } else {
         Err(key.problem(format!("must be an integer from {lo} to {hi}, got {v}")))
     }
+}
+
+/// A probability: a number in `[0, 1]`.
+pub(crate) fn probability(key: &Key, v: f64) -> Checked<f64> {
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(key.problem(format!("must be a probability, a number in [0, 1], got {v}")))
+    }
+}
+
+/// The id of one of `n` robots (`1 <= n <= MAX_ROBOTS`, checked with the
+/// robots).
+pub(crate) fn robot(key: &Key, v: i64, n: usize) -> Checked<AgentId> {
+    let last = i64::try_from(n).expect("robot count is capped") - 1;
+    if (0..=last).contains(&v) {
+        Ok(AgentId::try_from(v).expect("below the robot count, which fits an id"))
+    } else {
+        Err(key.problem(format!("robot {v} does not exist (robots are 0 to {last})")))
+    }
+}
+
+/// A link `[a, b]` between two different robots of `n`.
+pub(crate) fn link(key: &Key, [a, b]: [i64; 2], n: usize) -> Checked<[AgentId; 2]> {
+    let (a, b) = (robot(&key.index(0), a, n)?, robot(&key.index(1), b, n)?);
+    if a == b {
+        return Err(key.problem(format!("links robot {a} to itself")));
+    }
+    Ok([a, b])
 }
 
 /// A point with finite coordinates.
@@ -132,6 +161,23 @@ mod tests {
             assert!(covariance(&k(), [v, 0.0, 0.0, 1.0]).is_err());
         }
         assert!(in_left_open(&k(), f64::NAN, 0.0, 1.0, "(0, 1]").is_err());
+        assert!(probability(&k(), f64::NAN).is_err());
+    }
+
+    #[test]
+    fn robots_and_links() {
+        assert_eq!(probability(&k(), 0.0), Ok(0.0));
+        assert_eq!(probability(&k(), 1.0), Ok(1.0));
+        assert!(probability(&k(), 1.01).is_err());
+        assert_eq!(robot(&k(), 2, 3), Ok(2));
+        assert_eq!(
+            robot(&k(), 3, 3).unwrap_err().reason,
+            "robot 3 does not exist (robots are 0 to 2)"
+        );
+        assert!(robot(&k(), -1, 3).is_err());
+        assert_eq!(link(&k(), [0, 2], 3), Ok([0, 2]));
+        assert_eq!(link(&k(), [0, 5], 3).unwrap_err().key.to_string(), "x[1]");
+        assert_eq!(link(&k(), [1, 1], 3).unwrap_err().key.to_string(), "x");
     }
 
     #[test]

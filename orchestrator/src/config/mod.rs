@@ -6,9 +6,11 @@
 //!
 //! The format is documented by the shipped configs in `configs/`.
 
+mod actions;
 mod check;
 mod key;
 mod motion;
+mod network;
 mod raw;
 mod sensor;
 mod validate;
@@ -17,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use crate::scenario::Scenario;
 pub use motion::DEFAULT_LINEAR_SIGMA;
-pub use validate::DEFAULT_STEP_TIMEOUT_MS;
+pub use validate::{DEFAULT_STEP_TIMEOUT_MS, MAX_RATE};
 
 /// Largest `field.nx` and `field.ny`: a 2000 x 2000 grid is 32 MB per PDF.
 pub const MAX_CELLS_PER_AXIS: u32 = 2000;
@@ -182,6 +184,11 @@ fn read_raw(text: &str, file: &Path) -> Result<raw::RawConfig, ConfigError> {
 fn plain_words(message: &str) -> String {
     if missing_field(message).is_some() {
         return "is required but missing".to_owned();
+    }
+    if message.contains("untagged enum RawGraphs") {
+        return "expected a preset name in quotes (\"fig3.12\") or a list of graphs, \
+                each a list of [from, to] links"
+            .to_owned();
     }
     let mut m = message.replacen("unknown field", "unknown key", 1);
     for (rust, toml) in [

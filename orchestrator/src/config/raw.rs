@@ -26,6 +26,9 @@ pub(crate) struct RawConfig {
     pub targets: Vec<RawTarget>,
     #[serde(default)]
     pub robots: Vec<RawRobot>,
+    /// `[[actions]]`: scheduled faults and commands.
+    #[serde(default)]
+    pub actions: Vec<RawAction>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -34,6 +37,8 @@ pub(crate) struct RawRun {
     pub steps: i64,
     pub seed: Option<u64>,
     pub clock: Option<String>,
+    /// Steps per second.
+    pub rate: Option<f64>,
     pub step_timeout_ms: Option<i64>,
 }
 
@@ -60,8 +65,38 @@ pub(crate) struct RawNetwork {
     pub radius: Option<f64>,
     /// explicit
     pub links: Option<Vec<[i64; 2]>>,
-    /// explicit
+    /// explicit, switching, schedule
     pub directed: Option<bool>,
+    /// switching: a preset's name or a list of graphs
+    pub graphs: Option<RawGraphs>,
+    /// switching
+    pub dwell: Option<i64>,
+    /// switching
+    pub order: Option<String>,
+    /// switching
+    pub seed: Option<u64>,
+    /// schedule
+    pub schedule: Option<Vec<RawScheduleEntry>>,
+    /// any topology: per-link loss probability
+    pub loss: Option<f64>,
+    /// any topology, with `loss`
+    pub loss_seed: Option<u64>,
+}
+
+/// `graphs = "fig3.12"` or `graphs = [[[0, 1], [2, 3]], [[1, 2]]]`. A value
+/// that is neither gets the message in `super::plain_words`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum RawGraphs {
+    Preset(String),
+    List(Vec<Vec<[i64; 2]>>),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawScheduleEntry {
+    pub from: i64,
+    pub links: Vec<[i64; 2]>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -69,6 +104,31 @@ pub(crate) struct RawNetwork {
 pub(crate) struct RawEstimation {
     pub estimators: Option<Vec<String>>,
     pub prior: Option<String>,
+    pub fifo: Option<RawFifo>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawFifo {
+    pub trimming: Option<bool>,
+    pub window: Option<i64>,
+}
+
+/// One `[[actions]]` entry; which keys an action takes is checked in
+/// `super::actions`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawAction {
+    pub at: i64,
+    #[serde(rename = "do")]
+    pub what: String,
+    pub link: Option<[i64; 2]>,
+    pub oneway: Option<bool>,
+    #[serde(rename = "for")]
+    pub duration: Option<i64>,
+    pub agent: Option<i64>,
+    pub groups: Option<Vec<Vec<i64>>>,
+    pub p: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

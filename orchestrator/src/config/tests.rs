@@ -1,14 +1,16 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use protocol::orchestrator_to_agent::{EstimatorKind, TargetModel};
+use protocol::orchestrator_to_agent::{EstimatorKind, FifoOptions, TargetModel};
 use protocol::sensor::{SensorDomain, SensorModel};
 use protocol::Vec2;
 use serde_json::json;
 
 use super::*;
-use crate::links::Network;
+use crate::links::{Network, Topology};
 use crate::scenario::{ClockMode, Prior};
+
+mod links;
 use crate::world::Motion;
 
 const BASE: &str = r#"
@@ -71,7 +73,10 @@ fn base_fills_in_defaults() {
     assert_eq!(s.estimators, vec![EstimatorKind::Lifo]);
     assert_eq!(s.prior, Prior::Uniform);
     assert_eq!(s.pdf_steps, vec![20]);
-    assert_eq!(s.network, Network::Ring);
+    assert_eq!(s.network, Network::from(Topology::Ring));
+    assert!(s.actions.is_empty());
+    assert_eq!(s.rate, None);
+    assert_eq!(s.fifo, FifoOptions::default());
     assert_eq!((s.grid.nx, s.grid.ny, s.grid.y_max), (100, 50, 50.0));
     assert_eq!(s.robots.len(), 3);
     assert_eq!(s.robots[0].sensor.model, SensorModel::Bearing { sigma: 0.5 });
@@ -154,23 +159,23 @@ fn sensors_of_every_kind() {
 
 #[test]
 fn topologies() {
-    let net = |t: &str| ok(&with(r#"topology = "ring""#, t)).network;
-    assert_eq!(net("topology = \"star\""), Network::Star { hub: 0 });
-    assert_eq!(net("topology = \"star\"\nhub = 2"), Network::Star { hub: 2 });
-    assert_eq!(net("topology = \"grid\"\ncols = 2"), Network::Grid { cols: 2 });
-    assert_eq!(net("topology = \"line\""), Network::Line);
-    assert_eq!(net("topology = \"complete\""), Network::Complete);
+    let net = |t: &str| ok(&with(r#"topology = "ring""#, t)).network.topology;
+    assert_eq!(net("topology = \"star\""), Topology::Star { hub: 0 });
+    assert_eq!(net("topology = \"star\"\nhub = 2"), Topology::Star { hub: 2 });
+    assert_eq!(net("topology = \"grid\"\ncols = 2"), Topology::Grid { cols: 2 });
+    assert_eq!(net("topology = \"line\""), Topology::Line);
+    assert_eq!(net("topology = \"complete\""), Topology::Complete);
     assert_eq!(
         net("topology = \"random_geometric\"\nradius = 40"),
-        Network::RandomGeometric { radius: 40.0 }
+        Topology::RandomGeometric { radius: 40.0 }
     );
     assert_eq!(
         net("topology = \"explicit\"\nlinks = [[0, 1], [2, 1]]"),
-        Network::Explicit { links: vec![[0, 1], [2, 1]], directed: false }
+        Topology::Explicit { links: vec![[0, 1], [2, 1]], directed: false }
     );
     assert_eq!(
         net("topology = \"explicit\"\nlinks = [[0, 1], [1, 0]]\ndirected = true"),
-        Network::Explicit { links: vec![[0, 1], [1, 0]], directed: true }
+        Topology::Explicit { links: vec![[0, 1], [1, 0]], directed: true }
     );
 }
 
@@ -191,7 +196,7 @@ fn refusals_name_key_and_reason() {
         (BASE.replace("[network]\ntopology = \"ring\"\n", ""), "network", "is required but missing"),
         // Run.
         (with("steps = 20", "steps = 0"), "run.steps", "from 1 to"),
-        (with("steps = 20", "steps = 20\nclock = \"realtime\""), "run.clock", "not implemented"),
+        (with("steps = 20", "steps = 20\nclock = \"realtime\""), "run.rate", "required for clock"),
         (with("steps = 20", "steps = 20\nclock = \"fast\""), "run.clock", "unknown clock"),
         (with("steps = 20", "steps = 20\nstep_timeout_ms = 0"), "run.step_timeout_ms", "from 1"),
         (with("[run]", "name = \"a/b\"\n[run]"), "name", "letters"),

@@ -4,22 +4,26 @@
 
 use std::collections::BTreeSet;
 
-use protocol::orchestrator_to_agent::EstimatorKind;
-use protocol::{AgentId, GridSpec, Step};
+use protocol::orchestrator_to_agent::{ClockMode, EstimatorKind, FifoOptions};
+use protocol::{GridSpec, Step};
 
+use super::actions::actions;
 use super::check::{self, Checked};
 use super::key::Key;
 use super::motion::{self, Role};
-use super::raw::{RawConfig, RawEstimation, RawField, RawNetwork, RawRecord, RawRun};
+use super::network::{network, Team};
+use super::raw::{RawConfig, RawEstimation, RawField, RawRecord, RawRun};
 use super::sensor::sensor;
 use super::{Overrides, MAX_CELLS_PER_AXIS, MAX_ROBOTS, MAX_STEPS, MAX_TARGETS};
-use crate::links::Network;
-use crate::scenario::{ClockMode, Prior, RobotSpec, Scenario, TargetSpec};
+use crate::scenario::{Prior, RobotSpec, Scenario, TargetSpec};
 
 /// Lockstep's default patience for a step's reports.
 pub const DEFAULT_STEP_TIMEOUT_MS: u64 = 5000;
 /// An hour: past this a "timeout" is a hang.
 const MAX_STEP_TIMEOUT_MS: i64 = 3_600_000;
+/// Fastest `run.rate`, steps per second: far beyond what processes that
+/// exchange PDFs can keep up with, so a larger number is a typo.
+pub const MAX_RATE: f64 = 10_000.0;
 
 pub(crate) fn scenario(
     raw: &RawConfig,
@@ -30,7 +34,7 @@ pub(crate) fn scenario(
     let name = name(&top, raw.name.as_deref(), file_stem)?;
     let run = run(&top.field("run"), &raw.run, over)?;
     let grid = field(&top.field("field"), &raw.field)?;
-    let (estimators, prior) = estimation(&top.field("estimation"), raw.estimation.as_ref())?;
+    let (estimators, fifo, prior) = estimation(&top.field("estimation"), raw.estimation.as_ref())?;
 
     let robots_key = top.field("robots");
     if raw.robots.is_empty() {
@@ -62,7 +66,14 @@ pub(crate) fn scenario(
         targets.push(TargetSpec { motion: path, model });
     }
 
-    let network = network(&top.field("network"), &raw.network, robots.len())?;
+    let team = Team {
+        n: robots.len(),
+        steps: run.steps,
+        steps_overridden: over.steps.is_some(),
+        run_seed: run.seed,
+    };
+    let network = network(&top.field("network"), &raw.network, &team)?;
+    let actions = actions(&top.field("actions"), &raw.actions, &team)?;
     let pdf_steps =
         pdf_steps(&top.field("record"), raw.record.as_ref(), run.steps, over.steps.is_some())?;
 
@@ -71,12 +82,15 @@ pub(crate) fn scenario(
         seed: run.seed,
         steps: run.steps,
         clock: run.clock,
+        rate: run.rate,
         step_timeout_ms: run.step_timeout_ms,
         grid,
         estimators,
+        fifo,
         robots,
         targets,
         network,
+        actions,
         pdf_steps,
         prior,
     })
@@ -108,6 +122,7 @@ struct Run {
     steps: Step,
     seed: u64,
     clock: ClockMode,
+    rate: Option<f64>,
     step_timeout_ms: u64,
 }
 
@@ -119,13 +134,25 @@ fn run(key: &Key, raw: &RawRun, over: &Overrides) -> Checked<Run> {
     };
     let clock = match raw.clock.as_deref() {
         None | Some("lockstep") => ClockMode::Lockstep,
-        Some("realtime") => {
-            return Err(key
-                .field("clock")
-                .problem("\"realtime\" is not implemented yet (known: lockstep)"))
-        }
+        Some("realtime") => ClockMode::Realtime,
         Some(other) => {
-            return Err(check::unknown(&key.field("clock"), "clock", other, &["lockstep"]))
+            return Err(check::unknown(
+                &key.field("clock"),
+                "clock",
+                other,
+                &["lockstep", "realtime"],
+            ))
+        }
+    };
+    let rate_key = key.field("rate");
+    let rate = match (clock, raw.rate) {
+        (ClockMode::Realtime, None) => {
+            return Err(rate_key
+                .problem("is required for clock \"realtime\" (steps per second, e.g. rate = 10)"))
+        }
+        (_, None) => None,
+        (_, Some(r)) => {
+            Some(check::in_left_open(&rate_key, r, 0.0, MAX_RATE, "(0, 10000] (steps per second)")?)
         }
     };
     let step_timeout_ms = match raw.step_timeout_ms {
@@ -138,6 +165,7 @@ fn run(key: &Key, raw: &RawRun, over: &Overrides) -> Checked<Run> {
         steps: to_u32(steps),
         seed: over.seed.or(raw.seed).unwrap_or(0),
         clock,
+        rate,
         step_timeout_ms,
     })
 }
@@ -167,7 +195,10 @@ fn field(key: &Key, raw: &RawField) -> Checked<GridSpec> {
     })
 }
 
-fn estimation(key: &Key, raw: Option<&RawEstimation>) -> Checked<(Vec<EstimatorKind>, Prior)> {
+fn estimation(
+    key: &Key,
+    raw: Option<&RawEstimation>,
+) -> Checked<(Vec<EstimatorKind>, FifoOptions, Prior)> {
     let known: Vec<&str> = EstimatorKind::ALL.iter().map(EstimatorKind::name).collect();
     let estimators = match raw.and_then(|r| r.estimators.as_ref()) {
         None => vec![EstimatorKind::Lifo],
@@ -198,80 +229,25 @@ fn estimation(key: &Key, raw: Option<&RawEstimation>) -> Checked<(Vec<EstimatorK
             return Err(check::unknown(&key.field("prior"), "prior", other, &["uniform"]))
         }
     };
-    Ok((estimators, prior))
-}
-
-const TOPOLOGIES: [&str; 7] =
-    ["ring", "line", "star", "complete", "grid", "random_geometric", "explicit"];
-
-fn network(key: &Key, raw: &RawNetwork, n: usize) -> Checked<Network> {
-    let kind = raw.topology.as_str();
-    let what = "topology";
-    let takes: &[&str] = match kind {
-        "ring" | "line" | "complete" => &[],
-        "star" => &["hub"],
-        "grid" => &["cols"],
-        "random_geometric" => &["radius"],
-        "explicit" => &["links", "directed"],
-        _ => return Err(check::unknown(&key.field("topology"), "topology", kind, &TOPOLOGIES)),
+    let fifo = match raw.and_then(|r| r.fifo.as_ref()) {
+        None => FifoOptions::default(),
+        Some(_) if !estimators.contains(&EstimatorKind::Fifo) => {
+            return Err(key
+                .field("fifo")
+                .problem("sets FIFO options, but `estimators` does not list \"fifo\""))
+        }
+        Some(f) => FifoOptions {
+            trimming: f.trimming.unwrap_or(FifoOptions::default().trimming),
+            window: f
+                .window
+                .map(|w| {
+                    check::int_in(&key.field("fifo").field("window"), w, 1, i64::from(MAX_STEPS))
+                })
+                .transpose()?
+                .map(to_u32),
+        },
     };
-    check::only(
-        key,
-        what,
-        kind,
-        &[
-            ("hub", raw.hub.is_some()),
-            ("cols", raw.cols.is_some()),
-            ("radius", raw.radius.is_some()),
-            ("links", raw.links.is_some()),
-            ("directed", raw.directed.is_some()),
-        ],
-        takes,
-    )?;
-    // `n >= 1` and `n <= MAX_ROBOTS` were checked with the robots.
-    let last = i64::try_from(n).expect("robot count is capped") - 1;
-    let robot = |k: &Key, v: i64| -> Checked<AgentId> {
-        if (0..=last).contains(&v) {
-            Ok(to_id(v))
-        } else {
-            Err(k.problem(format!("robot {v} does not exist (robots are 0 to {last})")))
-        }
-    };
-    Ok(match kind {
-        "ring" => Network::Ring,
-        "line" => Network::Line,
-        "complete" => Network::Complete,
-        "star" => Network::Star { hub: robot(&key.field("hub"), raw.hub.unwrap_or(0))? },
-        "grid" => {
-            let cols = check::need(key, "cols", what, kind, raw.cols)?;
-            let cols = check::int_in(&key.field("cols"), cols, 1, last + 1)?;
-            Network::Grid { cols: to_id(cols) }
-        }
-        "random_geometric" => {
-            let radius = check::need(key, "radius", what, kind, raw.radius)?;
-            Network::RandomGeometric { radius: check::positive(&key.field("radius"), radius)? }
-        }
-        _ => {
-            let list = check::need(key, "links", what, kind, raw.links.as_ref())?;
-            let directed = raw.directed.unwrap_or(false);
-            let list_key = key.field("links");
-            let mut seen = BTreeSet::new();
-            let mut links = Vec::with_capacity(list.len());
-            for (i, &[a, b]) in list.iter().enumerate() {
-                let k = list_key.index(i);
-                let (a, b) = (robot(&k.index(0), a)?, robot(&k.index(1), b)?);
-                if a == b {
-                    return Err(k.problem(format!("links robot {a} to itself")));
-                }
-                let id = if directed { (a, b) } else { (a.min(b), a.max(b)) };
-                if !seen.insert(id) {
-                    return Err(k.problem(format!("link {a}-{b} is listed twice")));
-                }
-                links.push([a, b]);
-            }
-            Network::Explicit { links, directed }
-        }
-    })
+    Ok((estimators, fifo, prior))
 }
 
 /// With `--steps` given, listed steps past the new end are dropped rather
@@ -310,7 +286,4 @@ fn to_u32(v: i64) -> u32 {
 }
 fn to_u64(v: i64) -> u64 {
     u64::try_from(v).expect("range-checked to be non-negative")
-}
-fn to_id(v: i64) -> AgentId {
-    AgentId::try_from(v).expect("range-checked to be a robot id")
 }

@@ -1,19 +1,28 @@
 //! Who can talk to whom: the directed link set of one step ([`LinkSet`]),
-//! the fixed graphs a scenario can name ([`topology`]), and the scenario's
-//! [`Network`], which gives the link set of every step.
+//! the fixed graphs a scenario can name ([`topology`]), time-varying ones
+//! ([`switching`], [`schedule`], random [`loss`]), the scenario's
+//! [`Network`], which gives the base link set of every step, what live and
+//! scheduled actions do on top of it ([`control`]), and the check that a
+//! recorded sequence is frequently jointly strongly connected ([`fjsc`]).
 //!
 //! Links are directed because the filters are written for directed graphs
 //! (DBF.md, section 3.4); an undirected link is two directed ones, and
 //! `topology.csv` lists it as two rows.
 
+pub mod control;
+pub(crate) mod draw;
+pub mod fjsc;
+pub mod loss;
 mod network;
+pub mod schedule;
+pub mod switching;
 pub mod topology;
 
 use std::collections::{BTreeSet, VecDeque};
 
 use protocol::AgentId;
 
-pub use network::Network;
+pub use network::{Network, Topology};
 
 /// The directed links that are up during one step, over robots
 /// `0..n`. A link `from -> to` means a message `from` sends at the end of

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use protocol::agent_to_orchestrator::Estimate;
 use protocol::sensor::Reading;
-use protocol::{Pose, Vec2};
+use protocol::{GridSpec, Pose, Vec2};
 
 /// Why the record could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -72,7 +72,7 @@ pub struct Record {
     events: Csv,
 }
 
-pub const ESTIMATES_HEADER: &str = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes,cov_xx,cov_xy,cov_yy,true_mass,diverged";
+pub const ESTIMATES_HEADER: &str = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes,cov_xx,cov_xy,cov_yy,true_mass,diverged,stored_lag,lost_pairs";
 
 impl Record {
     pub fn create(dir: &Path) -> Result<Self, RecordError> {
@@ -129,7 +129,7 @@ impl Record {
     pub fn estimate(&mut self, row: &EstimateRow<'_>) -> Result<(), RecordError> {
         let e = row.estimate;
         self.estimates.row(format_args!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             row.step,
             row.agent,
             row.estimator,
@@ -149,6 +149,8 @@ impl Record {
             e.cov[3],
             e.true_cell_mass,
             u8::from(e.diverged),
+            e.stored_lag,
+            e.lost_pairs,
         ))
     }
 
@@ -164,12 +166,12 @@ impl Record {
     }
 
     /// `pdf/<estimator>/a<agent>_t<target>_k<step>.npy`.
-    pub fn pdf(&self, estimator: &str, agent: i64, target: u16, step: u32, ny: u32, nx: u32, mass: &[f64]) -> Result<(), RecordError> {
+    pub fn pdf(&self, estimator: &str, agent: i64, target: u16, step: u32, grid: &GridSpec, mass: &[f64]) -> Result<(), RecordError> {
         let dir = self.dir.join("pdf").join(estimator);
         fs::create_dir_all(&dir).map_err(at(&dir))?;
         let path = dir.join(format!("a{agent}_t{target}_k{step}.npy"));
         let mut out = BufWriter::new(File::create(&path).map_err(at(&path))?);
-        npy::write(&mut out, ny as usize, nx as usize, mass).map_err(at(&path))?;
+        npy::write(&mut out, grid.ny as usize, grid.nx as usize, mass).map_err(at(&path))?;
         out.flush().map_err(at(&path))
     }
 

@@ -1,0 +1,108 @@
+//! Live and scheduled actions. Link actions change the link control, which
+//! takes effect when the next step's links are computed; process actions
+//! go to the supervisor at once. A refused action changes nothing.
+
+use protocol::control::{Action, ControlReply, Status};
+use protocol::encode;
+use serde_json::{json, Value};
+
+use super::{Clock, ClockError, Liveness};
+use crate::supervise::SupervisorRequest;
+
+impl Clock<'_> {
+    /// Answers one `swarm ctl` request.
+    pub(super) fn control(&mut self, action: Action) -> Result<ControlReply, ClockError> {
+        if action == Action::Status {
+            return Ok(ControlReply::Status(self.status()));
+        }
+        let effective_step = self.step + 1;
+        Ok(match self.act(&action, "ctl", effective_step)? {
+            Ok(()) => ControlReply::Accepted { effective_step },
+            Err(reason) => {
+                self.record.event(self.step, "control_refused", json!({ "action": action.name(), "reason": reason }))?;
+                ControlReply::Refused { reason }
+            }
+        })
+    }
+
+    /// Applies scheduled actions due at step `k` (before its links).
+    pub(super) fn apply_scheduled(&mut self, k: protocol::Step) -> Result<(), ClockError> {
+        while self.scheduled.front().is_some_and(|a| a.at <= k) {
+            let Some(scheduled) = self.scheduled.pop_front() else { break };
+            if let Err(reason) = self.act(&scheduled.action, "schedule", k)? {
+                self.record.event(k, "control_refused", json!({ "action": scheduled.action.name(), "reason": reason }))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn event(action: &Action, source: &str, effective_step: protocol::Step) -> Value {
+        json!({
+            "action": action.name(),
+            "detail": serde_json::to_value(action).unwrap_or(Value::Null),
+            "source": source,
+            "effective_step": effective_step,
+        })
+    }
+
+    /// Carries out `action`, or says why not. Link actions are recorded at
+    /// the step they take effect; process actions at once.
+    fn act(&mut self, action: &Action, source: &str, effective_step: protocol::Step) -> Result<Result<(), String>, ClockError> {
+        let n = self.agents.len();
+        let agent_state = |agent: u16| self.agents.get(usize::from(agent)).copied();
+        let outcome = match action {
+            Action::Status => Ok(()),
+            Action::Pause => {
+                self.paused = true;
+                Ok(())
+            }
+            Action::Resume => {
+                self.paused = false;
+                Ok(())
+            }
+            Action::Kill { agent } => match agent_state(*agent) {
+                None => Err(format!("there is no agent {agent} (agents are 0..{})", n.saturating_sub(1))),
+                Some(Liveness::Gone) => Err(format!("agent {agent} is not running")),
+                Some(_) => {
+                    let _ = self.supervisor.send(SupervisorRequest::Kill { agent: *agent });
+                    Ok(())
+                }
+            },
+            Action::Restart { agent } => match agent_state(*agent) {
+                None => Err(format!("there is no agent {agent} (agents are 0..{})", n.saturating_sub(1))),
+                Some(Liveness::Gone) => {
+                    // Free the dead process's ports before its successor
+                    // opens the same services.
+                    let _ = self.bus.cleanup_dead();
+                    let mut spec = self.scenario.agent_spec(self.swarm, *agent, self.limits);
+                    spec.first_step = effective_step.max(1);
+                    spec.previous_last_step = self.last_reported.get(usize::from(*agent)).copied().unwrap_or(0);
+                    let _ = self.supervisor.send(SupervisorRequest::Restart { agent: *agent, spec: encode(&spec) });
+                    Ok(())
+                }
+                Some(_) => Err(format!("agent {agent} is still running; kill it first")),
+            },
+            link_action => self.links.apply(link_action, n).map_err(|e| e.to_string()),
+        };
+        if outcome.is_ok() {
+            let event = Self::event(action, source, effective_step);
+            let is_link = !matches!(action, Action::Kill { .. } | Action::Restart { .. } | Action::Pause | Action::Resume);
+            if is_link && effective_step > self.step {
+                self.taking_effect.push(event);
+            } else {
+                self.record.event(self.step, "control", event)?;
+            }
+        }
+        Ok(outcome)
+    }
+
+    fn status(&self) -> Status {
+        Status {
+            step: self.step,
+            steps: self.scenario.steps,
+            paused: self.paused,
+            live: self.live().into_iter().map(Self::id).collect(),
+            links_up: self.current.edges(),
+        }
+    }
+}

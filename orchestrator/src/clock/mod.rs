@@ -1,0 +1,309 @@
+//! The clock, in a thread of its own because iceoryx2 ports are not `Send`.
+//! Each step: apply what was scheduled or commanded, compute the world and
+//! the links, tick every live agent, collect their reports (lockstep: until
+//! all are in or the step timeout; realtime: until the step's time is up),
+//! run the centralised filter, record, flush.
+
+mod control;
+mod inputs;
+mod step;
+
+use std::collections::{BTreeMap, VecDeque};
+use std::sync::mpsc::Receiver;
+use std::time::{Duration, Instant};
+
+use indicatif::ProgressBar;
+use protocol::agent_to_orchestrator::{Report, Upward};
+use protocol::orchestrator_to_agent::{ClockMode, TransportLimits};
+use protocol::validate::{check_upward, Context};
+use protocol::{decode, AgentId, Step, SwarmId};
+use serde_json::json;
+use tokio::sync::mpsc::UnboundedSender;
+use tracing::{info, warn};
+
+use crate::baseline::cf::{CfError, Centralised};
+use crate::bus::Bus;
+use crate::links::control::LinkControl;
+use crate::links::LinkSet;
+use crate::record::{Record, RecordError};
+use crate::scenario::{Scenario, ScheduledAction};
+use crate::score::Scoreboard;
+use crate::supervise::{ClockInput, SupervisorRequest};
+use crate::world::World;
+
+pub use inputs::record_lifecycle;
+
+/// How long agents get to open their ports and say they are ready.
+const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
+/// Longest wait on the inputs between checks (exits, pause, pacing).
+const INPUT_SLICE: Duration = Duration::from_millis(100);
+
+#[derive(Debug, thiserror::Error)]
+pub enum ClockError {
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    #[error("centralised filter: {0}")]
+    Baseline(#[from] CfError),
+}
+
+/// An agent the clock knows of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Liveness {
+    /// Process started, `Ready` not yet received.
+    Starting,
+    Live,
+    Gone,
+}
+
+pub struct Clock<'a> {
+    scenario: &'a Scenario,
+    swarm: SwarmId,
+    limits: TransportLimits,
+    bus: Bus,
+    record: Record,
+    world: World,
+    cf: Centralised,
+    score: Scoreboard,
+    inputs: Receiver<ClockInput>,
+    supervisor: UnboundedSender<SupervisorRequest>,
+    agents: Vec<Liveness>,
+    /// The last step each agent's current or previous process reported.
+    last_reported: Vec<Step>,
+    ctx: Context,
+    /// At most one step per this long (`--rate`, or the realtime rate).
+    period: Option<Duration>,
+    progress: ProgressBar,
+    links: LinkControl,
+    /// The links of the step in progress (for `status`).
+    current: LinkSet,
+    scheduled: VecDeque<ScheduledAction>,
+    /// Live commands accepted during a step, recorded when they take effect.
+    taking_effect: Vec<serde_json::Value>,
+    paused: bool,
+    stop: bool,
+    step: Step,
+    started: Instant,
+}
+
+/// What a finished clock hands back.
+pub struct ClockOutcome {
+    pub steps_completed: Step,
+    pub score: Scoreboard,
+    pub record: Record,
+    pub bus: Bus,
+    pub inputs: Receiver<ClockInput>,
+    pub stopped_early: bool,
+}
+
+/// Transport capacities for a scenario: big enough for a report carrying
+/// every PDF, or a FIFO buffer of the whole run.
+pub fn limits(n_agents: usize, scenario: &Scenario) -> TransportLimits {
+    let pdf_bytes = scenario.grid.cells() * 8 * scenario.n_targets() * scenario.estimators.len();
+    let pair_bytes = 64 + 24 * scenario.n_targets();
+    TransportLimits {
+        max_message_bytes: u32::try_from(4096 + pdf_bytes + pair_bytes * n_agents).unwrap_or(u32::MAX),
+        subscriber_buffer: 4,
+    }
+}
+
+impl<'a> Clock<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        scenario: &'a Scenario,
+        swarm: SwarmId,
+        bus: Bus,
+        record: Record,
+        inputs: Receiver<ClockInput>,
+        supervisor: UnboundedSender<SupervisorRequest>,
+        period: Option<Duration>,
+        progress: ProgressBar,
+    ) -> Result<Self, ClockError> {
+        let n = scenario.n_robots();
+        Ok(Self {
+            scenario,
+            swarm,
+            limits: limits(n, scenario),
+            bus,
+            record,
+            world: World::new(scenario),
+            cf: Centralised::new(scenario)?,
+            score: Scoreboard::new(scenario),
+            inputs,
+            supervisor,
+            agents: vec![Liveness::Starting; n],
+            last_reported: vec![0; n],
+            ctx: Context {
+                swarm,
+                n_agents: n,
+                n_targets: scenario.n_targets(),
+                cells: scenario.grid.cells(),
+                last_step: scenario.steps,
+            },
+            period,
+            progress,
+            links: LinkControl::new(n, scenario.seed),
+            current: LinkSet::new(n),
+            scheduled: scenario.actions.iter().cloned().collect(),
+            taking_effect: Vec::new(),
+            paused: false,
+            stop: false,
+            step: 0,
+            started: Instant::now(),
+        })
+    }
+
+    fn id(i: usize) -> AgentId {
+        AgentId::try_from(i).unwrap_or(AgentId::MAX)
+    }
+
+    fn live(&self) -> Vec<usize> {
+        self.agents.iter().enumerate().filter(|(_, s)| **s == Liveness::Live).map(|(i, _)| i).collect()
+    }
+
+    fn decode_upward(&self, owner: AgentId, bytes: &[u8]) -> Option<Upward> {
+        let up = decode::<Upward>(bytes).ok()?;
+        check_upward(&up, &self.ctx, owner).ok()?;
+        Some(up)
+    }
+
+    /// Waits for every agent's `Ready`; agents that die or stay silent are
+    /// left out of the run.
+    pub fn await_ready(&mut self, pids: &[u32]) -> Result<(), ClockError> {
+        for (i, pid) in pids.iter().enumerate() {
+            self.record.event(0, "agent_start", json!({ "agent": i, "pid": pid }))?;
+        }
+        let deadline = Instant::now() + STARTUP_TIMEOUT;
+        while self.agents.contains(&Liveness::Starting) && Instant::now() < deadline && !self.stop {
+            self.take_reports(deadline, &mut BTreeMap::new())?;
+            self.drain_inputs()?;
+        }
+        for i in 0..self.agents.len() {
+            if self.agents[i] == Liveness::Starting {
+                self.agents[i] = Liveness::Gone;
+                self.record.event(0, "agent_not_ready", json!({ "agent": i }))?;
+            }
+        }
+        info!(live = self.live().len(), "swarm connected");
+        Ok(())
+    }
+
+    /// Takes what reports are waiting (up to `deadline`): `Ready`s mark
+    /// agents live, reports of the current step go into `into`.
+    fn take_reports(&mut self, deadline: Instant, into: &mut BTreeMap<AgentId, Report>) -> Result<(), ClockError> {
+        for (owner, bytes) in self.bus.reports(deadline) {
+            match self.decode_upward(owner, &bytes) {
+                Some(Upward::Ready { .. }) => {
+                    if let Some(s) = self.agents.get_mut(usize::from(owner)) {
+                        if *s == Liveness::Starting {
+                            *s = Liveness::Live;
+                            self.record.event(self.step, "agent_ready", json!({ "agent": owner }))?;
+                        }
+                    }
+                }
+                Some(Upward::Report(r)) if r.header.step == self.step && self.step > 0 => {
+                    if let Some(last) = self.last_reported.get_mut(usize::from(owner)) {
+                        *last = r.header.step;
+                    }
+                    into.insert(owner, r);
+                }
+                Some(Upward::Report(r)) => {
+                    self.record.event(self.step, "late_report", json!({ "agent": owner, "report_step": r.header.step }))?;
+                }
+                None => {
+                    self.record.event(self.step, "report_rejected", json!({ "agent": owner, "bytes": bytes.len() }))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs the steps (or until stopped), then tells the agents to finish.
+    pub fn run(mut self) -> Result<ClockOutcome, ClockError> {
+        self.started = Instant::now();
+        let mut previous = LinkSet::new(self.scenario.n_robots());
+        for k in 1..=self.scenario.steps {
+            self.drain_inputs()?;
+            self.wait_while_paused()?;
+            if self.stop || (self.live().is_empty() && !self.agents.contains(&Liveness::Starting)) {
+                break;
+            }
+            self.step = k;
+            let links = self.begin_step(k)?;
+            let reports = self.exchange(k, &previous, &links)?;
+            self.finish_step(k, &reports, &links)?;
+            previous = links;
+            self.pace(k)?;
+        }
+        self.shutdown()?;
+        Ok(ClockOutcome {
+            steps_completed: self.step,
+            score: self.score,
+            record: self.record,
+            bus: self.bus,
+            inputs: self.inputs,
+            stopped_early: self.stop,
+        })
+    }
+
+    /// Collects step `k`'s reports from the agents ticked, until all are
+    /// in, the missing ones died, or time is up (the step timeout in
+    /// lockstep, the step's slot in realtime).
+    fn collect(&mut self, k: Step, expected: &[usize]) -> Result<BTreeMap<AgentId, Report>, ClockError> {
+        let mut reports = BTreeMap::new();
+        let deadline = match (self.scenario.clock, self.period) {
+            (ClockMode::Realtime, Some(period)) => self.started + period * k,
+            _ => Instant::now() + self.scenario.step_timeout(),
+        };
+        let missing = |reports: &BTreeMap<AgentId, Report>, agents: &[Liveness]| {
+            expected.iter().any(|&i| agents[i] == Liveness::Live && !reports.contains_key(&Self::id(i)))
+        };
+        while missing(&reports, &self.agents) && Instant::now() < deadline {
+            self.take_reports(deadline, &mut reports)?;
+            self.drain_inputs()?;
+        }
+        for &i in expected {
+            if self.agents[i] == Liveness::Live && !reports.contains_key(&Self::id(i)) {
+                warn!(agent = i, step = k, "no report in time");
+                let event = if self.scenario.clock == ClockMode::Realtime { "report_missed" } else { "clock_timeout" };
+                self.record.event(k, event, json!({ "agent": i, "timeout_ms": self.scenario.step_timeout_ms }))?;
+            }
+        }
+        Ok(reports)
+    }
+
+    /// Waits until step `k`'s slot is over when the clock is paced; commands
+    /// are still served meanwhile.
+    fn pace(&mut self, k: Step) -> Result<(), ClockError> {
+        let Some(period) = self.period else { return Ok(()) };
+        let due = self.started + period * k;
+        while !self.stop {
+            let left = due.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            self.wait_input(left.min(INPUT_SLICE))?;
+        }
+        Ok(())
+    }
+
+    fn wait_while_paused(&mut self) -> Result<(), ClockError> {
+        let paused_at = Instant::now();
+        while self.paused && !self.stop {
+            self.wait_input(INPUT_SLICE)?;
+        }
+        // A pause shifts the schedule instead of making the clock race.
+        self.started += paused_at.elapsed();
+        Ok(())
+    }
+
+    /// Tells every live agent to finish.
+    fn shutdown(&mut self) -> Result<(), ClockError> {
+        let header = protocol::Header { swarm: self.swarm, sender: protocol::Header::ORCHESTRATOR, step: self.step };
+        let bytes = protocol::encode(&protocol::orchestrator_to_agent::Command::Shutdown(header));
+        for i in self.live() {
+            let _ = self.bus.command(Self::id(i), &bytes);
+        }
+        self.record.flush_step()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,164 @@
+//! FIFO under a switching topology, checked from the record: trimming
+//! changes no estimate (Theorem 3), each agent's FIFO posterior is the
+//! product over exactly the pairs the recorded links delivered (DBF.md
+//! section 1), even with link failures injected live, and LIFO on the same
+//! links fuses fewer pairs.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::time::Duration;
+
+use crate::common::*;
+use crate::lifo_product::TOLERANCE;
+use crate::likelihood::{max_diff, StaticRecord};
+
+const CONFIG: &str = "switching6-static.toml";
+
+/// Columns of estimates.csv that are estimates (the buffer columns differ
+/// with trimming by design).
+const ESTIMATE_COLUMNS: [&str; 12] =
+    ["step", "agent", "estimator", "target", "map_x", "map_y", "mean_x", "mean_y", "entropy", "error", "cov_xx", "true_mass"];
+
+fn fifo_rows(dir: &Path) -> Vec<Vec<String>> {
+    let csv = Csv::read(&dir.join("estimates.csv"));
+    let cols: Vec<usize> = ESTIMATE_COLUMNS.iter().map(|c| csv.col(c)).collect();
+    csv.rows
+        .iter()
+        .filter(|r| r[csv.col("estimator")] == "fifo")
+        .map(|r| cols.iter().map(|&c| r[c].clone()).collect())
+        .collect()
+}
+
+fn peak_cb(dir: &Path) -> u64 {
+    let csv = Csv::read(&dir.join("estimates.csv"));
+    csv.records().iter().filter(|r| r["estimator"] == "fifo").map(|r| r["cb_pairs"].parse::<u64>().unwrap()).max().unwrap()
+}
+
+#[test]
+fn trimming_changes_no_estimate() {
+    let trimmed = out_dir("fifo_trimmed");
+    let untrimmed = out_dir("fifo_untrimmed");
+    run(CONFIG, &trimmed, &[]);
+    let text = std::fs::read_to_string(config(CONFIG)).unwrap();
+    assert!(text.contains("fifo = { trimming = true }"));
+    let variant = untrimmed.with_extension("toml");
+    std::fs::write(&variant, text.replace("fifo = { trimming = true }", "fifo = { trimming = false }")).unwrap();
+    let output = swarm(&["run", variant.to_str().unwrap(), "--out", untrimmed.to_str().unwrap()]).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+
+    assert_eq!(fifo_rows(&trimmed), fifo_rows(&untrimmed), "estimates differ with trimming");
+    let mut compared = 0;
+    for entry in std::fs::read_dir(trimmed.join("pdf/fifo")).unwrap() {
+        let name = entry.unwrap().file_name();
+        let a = std::fs::read(trimmed.join("pdf/fifo").join(&name)).unwrap();
+        let b = std::fs::read(untrimmed.join("pdf/fifo").join(&name)).unwrap();
+        assert!(a == b, "{name:?} differs with trimming");
+        compared += 1;
+    }
+    assert_eq!(compared, 6 * 4, "six agents, four PDF steps");
+    // Trimming did trim.
+    assert!(peak_cb(&trimmed) < peak_cb(&untrimmed), "{} vs {}", peak_cb(&trimmed), peak_cb(&untrimmed));
+}
+
+/// Who holds pair (j, t) at the start of each step, by DBF.md section 1:
+/// `holders[k]` is the set that has it at step k (sent at the end of k-1).
+fn fifo_reach(links: &[Vec<(usize, usize)>], j: usize, t: usize) -> Vec<BTreeSet<usize>> {
+    let steps = links.len();
+    let mut holders = vec![BTreeSet::new(); steps + 2];
+    holders[t].insert(j);
+    for s in t..=steps {
+        let mut next = holders[s].clone();
+        for &(a, b) in &links[s - 1] {
+            if holders[s].contains(&a) {
+                next.insert(b);
+            }
+        }
+        holders[s + 1] = next;
+    }
+    holders
+}
+
+/// LIFO by hand: the (j, t) entries robot i's buffer ever held up to K.
+fn lifo_fused(links: &[Vec<(usize, usize)>], n: usize) -> Vec<BTreeSet<(usize, usize)>> {
+    let mut cb: Vec<Vec<Option<usize>>> = vec![vec![None; n]; n];
+    let mut seen = vec![BTreeSet::new(); n];
+    for k in 1..=links.len() {
+        let sent = cb.clone();
+        for i in 0..n {
+            if k > 1 {
+                for &(from, to) in &links[k - 2] {
+                    if to == i {
+                        for j in 0..n {
+                            cb[i][j] = cb[i][j].max(sent[from][j]);
+                        }
+                    }
+                }
+            }
+            cb[i][i] = Some(k);
+            for j in 0..n {
+                if let Some(t) = cb[i][j] {
+                    seen[i].insert((j, t));
+                }
+            }
+        }
+    }
+    seen
+}
+
+#[test]
+fn fifo_fuses_what_the_links_delivered_and_lifo_loses_some() {
+    let out = out_dir("fifo_product");
+    let mut child = spawn(CONFIG, &out, &["--rate", "20"]);
+    let at = |k: u32| wait_for(&format!("step {k}"), Duration::from_secs(60), || last_step(&out) >= k);
+    let ctl = |args: &[&str]| {
+        let mut all = vec!["ctl", out.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let o = swarm(&all).output().unwrap();
+        assert!(o.status.success(), "ctl {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    at(5);
+    ctl(&["link-down", "0", "1"]);
+    at(12);
+    ctl(&["isolate", "3"]);
+    at(20);
+    ctl(&["heal"]);
+    ctl(&["loss", "0.3"]);
+    assert!(child.wait().unwrap().success());
+    let events = events(&out);
+    for action in ["link-down", "isolate", "heal", "loss"] {
+        assert!(events.iter().any(|e| e["event"] == "control" && e["action"] == action), "{action} not recorded");
+    }
+
+    let rec = StaticRecord::read(&out);
+    let (n, k) = (rec.n, rec.steps);
+    let reach: Vec<Vec<Vec<BTreeSet<usize>>>> =
+        (0..n).map(|j| (1..=k).map(|t| fifo_reach(&rec.links, j, t)).collect()).collect();
+    let delivered = |i: usize| -> BTreeSet<(usize, usize)> {
+        (0..n).flat_map(|j| (1..=k).map(move |t| (j, t))).filter(|&(j, t)| reach[j][t - 1][k].contains(&i)).collect()
+    };
+    let lifo = lifo_fused(&rec.links, n);
+    let mut lifo_lost_somewhere = false;
+    for i in 0..n {
+        let fifo_set = delivered(i);
+        let expected = rec.product(|j, t| fifo_set.contains(&(j, t)));
+        let (_, got) = npy(&out.join(format!("pdf/fifo/a{i}_t0_k{k}.npy")));
+        let diff = max_diff(&expected, &got);
+        assert!(diff < TOLERANCE, "agent {i}: FIFO posterior differs from the delivered product by {diff}");
+
+        assert!(lifo[i].is_subset(&fifo_set), "agent {i}: LIFO fused a pair the links never delivered");
+        let lifo_expected = rec.product(|j, t| lifo[i].contains(&(j, t)));
+        let (_, lifo_got) = npy(&out.join(format!("pdf/lifo/a{i}_t0_k{k}.npy")));
+        let diff = max_diff(&lifo_expected, &lifo_got);
+        assert!(diff < TOLERANCE, "agent {i}: LIFO posterior differs from the product of its entries by {diff}");
+        lifo_lost_somewhere |= lifo[i].len() < fifo_set.len();
+    }
+    assert!(lifo_lost_somewhere, "LIFO lost no pair on a switching topology with failures");
+    let estimates = Csv::read(&out.join("estimates.csv"));
+    let lost: u64 = estimates
+        .records()
+        .iter()
+        .filter(|r| r["estimator"] == "lifo" && r["step"] == k.to_string())
+        .map(|r| r["lost_pairs"].parse::<u64>().unwrap())
+        .sum();
+    assert!(lost > 0, "LIFO reports no lost pairs");
+}
