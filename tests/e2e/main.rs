@@ -11,3 +11,4 @@ mod fifo;
 mod lifo_product;
 mod likelihood;
 mod record;
+mod scheduled;
