@@ -69,15 +69,21 @@ fn the_realtime_clock_runs_and_fifo_converges() {
     let started = std::time::Instant::now();
     let output = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    // 40 steps at 20 per second take about two seconds, never much less.
-    assert!(started.elapsed() >= std::time::Duration::from_millis(1900));
+    // 24 steps at 8 per second take three seconds, never much less: the
+    // clock does not wait for anyone, nor run ahead.
+    assert!(started.elapsed() >= std::time::Duration::from_millis(2900));
     let run_json = json(&out.join("run.json"));
     assert_eq!(run_json["clock"], "realtime");
-    let summary = json(&out.join("summary.json"));
-    assert_eq!(summary["steps_completed"], 40);
+    assert_eq!(json(&out.join("summary.json"))["steps_completed"], 24);
+    // A report that misses its step's slot is not recorded for that step,
+    // so judge each agent by its last recorded FIFO estimate.
     let estimates = Csv::read(&out.join("estimates.csv"));
-    for r in estimates.records().iter().filter(|r| r["step"] == "40" && r["estimator"] == "fifo") {
-        let (x, y): (f64, f64) = (r["map_x"].parse().unwrap(), r["map_y"].parse().unwrap());
-        assert!((x - 62.0).abs() <= 2.5 && (y - 38.0).abs() <= 2.5, "agent {} at ({x}, {y})", r["agent"]);
+    let records = estimates.records();
+    for agent in 0..6 {
+        let mine: Vec<_> = records.iter().filter(|r| r["agent"] == agent.to_string() && r["estimator"] == "fifo").collect();
+        assert!(mine.len() >= 12, "agent {agent} made only {} of 24 steps", mine.len());
+        let last = mine.last().unwrap();
+        let (x, y): (f64, f64) = (last["map_x"].parse().unwrap(), last["map_y"].parse().unwrap());
+        assert!((x - 62.0).abs() <= 2.5 && (y - 38.0).abs() <= 2.5, "agent {agent} at ({x}, {y}) at step {}", last["step"]);
     }
 }

@@ -264,8 +264,12 @@ impl<'a> Clock<'a> {
         for &i in expected {
             if self.agents[i] == Liveness::Live && !reports.contains_key(&Self::id(i)) {
                 warn!(agent = i, step = k, "no report in time");
-                let event = if self.scenario.clock == ClockMode::Realtime { "report_missed" } else { "clock_timeout" };
-                self.record.event(k, event, json!({ "agent": i, "timeout_ms": self.scenario.step_timeout_ms }))?;
+                if self.scenario.clock == ClockMode::Realtime {
+                    let slot_ms = self.period.map_or(0, |p| p.as_millis());
+                    self.record.event(k, "report_missed", json!({ "agent": i, "slot_ms": slot_ms }))?;
+                } else {
+                    self.record.event(k, "clock_timeout", json!({ "agent": i, "timeout_ms": self.scenario.step_timeout_ms }))?;
+                }
             }
         }
         Ok(reports)
