@@ -117,11 +117,14 @@ pub fn remove_run(swarm: SwarmId) -> usize {
 pub fn clean_dead_runs() -> Result<CleanReport, CleanError> {
     let mut report = CleanReport::default();
     for swarm in runs_present() {
+        let before = files_of(swarm).len();
+        // Asking iceoryx2 first removes what it knows of the dead nodes.
         if alive(swarm)? {
             report.runs_alive.push(swarm);
             continue;
         }
-        report.files_removed += remove_run(swarm);
+        remove_run(swarm);
+        report.files_removed += before.saturating_sub(files_of(swarm).len());
         report.runs_removed.push(swarm);
     }
     Ok(report)

@@ -51,3 +51,29 @@ fn a_killed_agent_is_noticed_and_the_run_completes() {
     let swarm_id = run_json["swarm_id"].as_str().unwrap();
     assert_eq!(shm_leftovers(swarm_id), Vec::<std::path::PathBuf>::new(), "shared memory left behind");
 }
+
+/// `kill -9` of the orchestrator and every agent leaves shared memory
+/// behind; `swarm clean` removes it, and leaves running swarms alone.
+#[test]
+fn swarm_clean_removes_what_a_killed_run_left() {
+    let out = out_dir("killed_run");
+    let mut child = spawn("ring6-static-hetero.toml", &out, &["--rate", "10"]);
+    wait_for("step 3", Duration::from_secs(60), || last_step(&out) >= 3);
+    let run_json = json(&out.join("run.json"));
+    let swarm_id = run_json["swarm_id"].as_str().unwrap().to_owned();
+    child.kill().unwrap();
+    let _ = child.wait();
+    for pid in agent_pids(&run_json) {
+        let _ = std::process::Command::new("kill").args(["-9", &pid.to_string()]).status();
+    }
+    wait_for("the agents to die", Duration::from_secs(10), || agent_pids(&run_json).iter().all(|&p| !pid_alive(p)));
+    assert!(!shm_leftovers(&swarm_id).is_empty(), "a killed run left nothing? then this test proves nothing");
+
+    let cleaned = swarm(&["clean"]).output().unwrap();
+    assert!(cleaned.status.success(), "{}", String::from_utf8_lossy(&cleaned.stderr));
+    assert_eq!(shm_leftovers(&swarm_id), Vec::<std::path::PathBuf>::new());
+    // The record holds the steps before the kill (a row cut by the kill
+    // itself may be incomplete; crash-safe records are a later issue).
+    let estimates = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
+    assert!(estimates.lines().count() > 3 * 7);
+}
