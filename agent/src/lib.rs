@@ -5,6 +5,7 @@
 //! or the truth: they see readings and what arrived. `inbox` is where the
 //! link set is enforced; `runtime` is the step loop; `transport` moves bytes.
 
+pub mod belief;
 pub mod dbf;
 pub mod estimator;
 pub mod filter;

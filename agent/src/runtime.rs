@@ -11,6 +11,7 @@ use protocol::{decode, encode, Header};
 use rand::rngs::StdRng;
 use tracing::{debug, info, info_span, warn};
 
+use crate::belief;
 use crate::estimator::{self, Estimator};
 use crate::filter::grid::Grid;
 use crate::inbox;
@@ -135,23 +136,15 @@ impl Agent {
             for (t, &truth) in tick.truth.iter().enumerate() {
                 let Ok(target) = u16::try_from(t) else { break };
                 let Some(pdf) = est.posterior(target) else { continue };
-                let true_cell_mass = self.grid.cell_of(truth).map_or(0.0, |c| pdf.mass(c));
+                let diverged = diverged.get(t).copied().unwrap_or(false);
                 estimates.push(Estimate {
-                    estimator: kind,
-                    target,
-                    map: pdf.map(&self.grid),
-                    mean: pdf.mean(&self.grid),
-                    cov: pdf.covariance(&self.grid),
-                    entropy: pdf.entropy(),
-                    true_cell_mass,
-                    diverged: diverged.get(t).copied().unwrap_or(false),
                     cb_pairs: saturate(est.cb_pairs()),
                     cb_bytes: saturate(cb_bytes),
                     stored_lag: est.stored_lag(k),
                     lost_pairs: u32::try_from(est.lost_pairs()).unwrap_or(u32::MAX),
                     sent_bytes: saturate(sent_bytes),
                     recv_bytes: saturate(recv_bytes),
-                    pdf: tick.want_pdf.then(|| pdf.as_slice().to_vec()),
+                    ..belief::estimate(kind, target, pdf, &self.grid, Some(truth), diverged, tick.want_pdf)
                 });
             }
             payloads.push(payload);

@@ -173,3 +173,13 @@ pub fn last_step(dir: &Path) -> u32 {
         .max()
         .unwrap_or(0)
 }
+
+/// The directed links `topology.csv` lists for `step`.
+pub fn links_at(topology: &Csv, step: u32) -> std::collections::BTreeSet<(u32, u32)> {
+    topology
+        .records()
+        .iter()
+        .filter(|r| r["step"] == step.to_string())
+        .map(|r| (r["from"].parse().unwrap(), r["to"].parse().unwrap()))
+        .collect()
+}

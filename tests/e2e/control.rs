@@ -36,15 +36,6 @@ fn refused(dir: &Path, args: &[&str], why: &str) {
     assert!(stderr.contains(why), "ctl {args:?}: {stderr}");
 }
 
-fn links_at(topology: &Csv, step: u32) -> BTreeSet<(u32, u32)> {
-    topology
-        .records()
-        .iter()
-        .filter(|r| r["step"] == step.to_string())
-        .map(|r| (r["from"].parse().unwrap(), r["to"].parse().unwrap()))
-        .collect()
-}
-
 fn control_event_at(events: &[serde_json::Value], action: &str) -> u64 {
     events
         .iter()

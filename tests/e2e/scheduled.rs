@@ -4,15 +4,6 @@ use std::collections::BTreeSet;
 
 use crate::common::*;
 
-fn links_at(topology: &Csv, step: u32) -> BTreeSet<(u32, u32)> {
-    topology
-        .records()
-        .iter()
-        .filter(|r| r["step"] == step.to_string())
-        .map(|r| (r["from"].parse().unwrap(), r["to"].parse().unwrap()))
-        .collect()
-}
-
 #[test]
 fn scheduled_actions_take_effect_at_their_steps() {
     let out = out_dir("scheduled");

@@ -10,6 +10,7 @@ use agent::filter::grid::Grid;
 use agent::filter::pdf::Pdf;
 use agent::filter::predict::Predictor;
 use agent::filter::update::{update, Observation};
+use agent::belief;
 use protocol::agent_to_orchestrator::{Estimate, Report};
 use protocol::orchestrator_to_agent::EstimatorKind;
 use protocol::sensor::SensorSpec;
@@ -29,7 +30,6 @@ pub enum CfError {
 struct Track {
     pdf: Pdf,
     predictor: Predictor,
-    diverged: bool,
 }
 
 pub struct Centralised {
@@ -46,7 +46,7 @@ impl Centralised {
         let tracks = scenario
             .targets
             .iter()
-            .map(|t| Ok(Track { pdf: Pdf::uniform(&grid), predictor: Predictor::new(&grid, &t.model)?, diverged: false }))
+            .map(|t| Ok(Track { pdf: Pdf::uniform(&grid), predictor: Predictor::new(&grid, &t.model)? }))
             .collect::<Result<Vec<_>, CfError>>()?;
         let mut pdf_steps = scenario.pdf_steps.clone();
         pdf_steps.push(scenario.steps);
@@ -69,30 +69,16 @@ impl Centralised {
                 })
                 .collect();
             diverged |= update(&mut track.pdf, &self.grid, &observations).is_err();
-            track.diverged |= diverged;
-            let pdf = &track.pdf;
-            let true_cell_mass = state
-                .targets
-                .get(t)
-                .and_then(|&p| self.grid.cell_of(p))
-                .map_or(0.0, |c| pdf.mass(c));
-            out.push(Estimate {
-                estimator: EstimatorKind::Lifo, // unused for CF: recorded as "cf"
+            // Recorded under the name "cf"; the kind is not used.
+            out.push(belief::estimate(
+                EstimatorKind::Lifo,
                 target,
-                map: pdf.map(&self.grid),
-                mean: pdf.mean(&self.grid),
-                cov: pdf.covariance(&self.grid),
-                entropy: pdf.entropy(),
-                true_cell_mass,
+                &track.pdf,
+                &self.grid,
+                state.targets.get(t).copied(),
                 diverged,
-                cb_pairs: 0,
-                cb_bytes: 0,
-                stored_lag: 0,
-                lost_pairs: 0,
-                sent_bytes: 0,
-                recv_bytes: 0,
-                pdf: want_pdf.then(|| pdf.as_slice().to_vec()),
-            });
+                want_pdf,
+            ));
         }
         out
     }
