@@ -62,8 +62,14 @@ fn check_full_record(name: &str, config_name: &str) {
     let required = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes";
     assert!(estimates.header.join(",").starts_with(required), "{:?}", estimates.header);
     assert_eq!(estimates.rows.len(), steps * 7, "six agents and CF per step");
+    for extra in ["cov_xx", "cov_xy", "cov_yy", "true_mass", "stored_lag", "lost_pairs", "nees"] {
+        estimates.col(extra);
+    }
     for r in estimates.records() {
-        for key in ["map_x", "map_y", "mean_x", "mean_y", "entropy", "error"] {
+        for key in ["map_x", "map_y", "mean_x", "mean_y", "entropy", "error", "nees"] {
+            if key == "nees" && r[key].is_empty() {
+                continue; // a belief in a single cell has no covariance
+            }
             let v: f64 = r[key].parse().unwrap();
             assert!(v.is_finite(), "{key} = {v}");
         }

@@ -70,8 +70,8 @@ impl Clock<'_> {
         let grid = self.scenario.grid;
         let cf = self.cf.step(k, reports, &state);
         for e in &cf {
-            let error = e.map.dist(state.targets[usize::from(e.target)]);
-            self.record.estimate(&EstimateRow { step: k, agent: CF_AGENT, estimator: CF, estimate: e, error })?;
+            let truth = state.targets[usize::from(e.target)];
+            self.record.estimate(&EstimateRow::new(k, CF_AGENT, CF, e, truth))?;
             if let Some(pdf) = &e.pdf {
                 self.record.pdf(CF, CF_AGENT, e.target, k, &grid, pdf)?;
             }
@@ -82,9 +82,9 @@ impl Clock<'_> {
                 self.record.measurement(k, *agent, r.target, &r.reading)?;
             }
             for e in &report.estimates {
-                let error = e.map.dist(state.targets[usize::from(e.target)]);
+                let truth = state.targets[usize::from(e.target)];
                 let name = e.estimator.name();
-                self.record.estimate(&EstimateRow { step: k, agent: i64::from(*agent), estimator: name, estimate: e, error })?;
+                self.record.estimate(&EstimateRow::new(k, i64::from(*agent), name, e, truth))?;
                 if let Some(pdf) = &e.pdf {
                     self.record.pdf(name, i64::from(*agent), e.target, k, &grid, pdf)?;
                 }

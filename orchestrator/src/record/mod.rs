@@ -59,7 +59,22 @@ pub struct EstimateRow<'a> {
     pub agent: i64,
     pub estimator: &'a str,
     pub estimate: &'a Estimate,
+    /// Distance of the MAP estimate from the truth.
     pub error: f64,
+    /// Normalised estimation error squared of the mean against the truth,
+    /// `d' P^-1 d`; `None` when the covariance is singular (a belief in a
+    /// single cell).
+    pub nees: Option<f64>,
+}
+
+impl<'a> EstimateRow<'a> {
+    pub fn new(step: u32, agent: i64, estimator: &'a str, estimate: &'a Estimate, truth: Vec2) -> Self {
+        let [a, b, c, d] = estimate.cov;
+        let det = a * d - b * c;
+        let (ex, ey) = (truth.x - estimate.mean.x, truth.y - estimate.mean.y);
+        let nees = (det > 0.0 && det.is_finite()).then(|| (d * ex * ex - (b + c) * ex * ey + a * ey * ey) / det);
+        Self { step, agent, estimator, estimate, error: estimate.map.dist(truth), nees }
+    }
 }
 
 pub struct Record {
@@ -72,7 +87,7 @@ pub struct Record {
     events: Csv,
 }
 
-pub const ESTIMATES_HEADER: &str = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes,cov_xx,cov_xy,cov_yy,true_mass,diverged,stored_lag,lost_pairs";
+pub const ESTIMATES_HEADER: &str = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes,cov_xx,cov_xy,cov_yy,true_mass,diverged,stored_lag,lost_pairs,nees";
 
 impl Record {
     pub fn create(dir: &Path) -> Result<Self, RecordError> {
@@ -129,7 +144,7 @@ impl Record {
     pub fn estimate(&mut self, row: &EstimateRow<'_>) -> Result<(), RecordError> {
         let e = row.estimate;
         self.estimates.row(format_args!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             row.step,
             row.agent,
             row.estimator,
@@ -151,6 +166,7 @@ impl Record {
             u8::from(e.diverged),
             e.stored_lag,
             e.lost_pairs,
+            row.nees.map(|v| v.to_string()).unwrap_or_default(),
         ))
     }
 
@@ -181,5 +197,47 @@ impl Record {
             csv.flush()?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::orchestrator_to_agent::EstimatorKind;
+
+    fn estimate(mean: Vec2, cov: [f64; 4]) -> Estimate {
+        Estimate {
+            estimator: EstimatorKind::Lifo,
+            target: 0,
+            map: Vec2::new(0.5, 0.5),
+            mean,
+            cov,
+            entropy: 0.0,
+            true_cell_mass: 0.0,
+            diverged: false,
+            cb_pairs: 0,
+            cb_bytes: 0,
+            stored_lag: 0,
+            lost_pairs: 0,
+            sent_bytes: 0,
+            recv_bytes: 0,
+            pdf: None,
+        }
+    }
+
+    #[test]
+    fn nees_is_the_mahalanobis_square_of_the_mean_error() {
+        // Errors of 2 and 1 against variances 4 and 1: 4/4 + 1/1 = 2.
+        let e = estimate(Vec2::new(0.0, 0.0), [4.0, 0.0, 0.0, 1.0]);
+        let row = EstimateRow::new(1, 0, "lifo", &e, Vec2::new(2.0, 1.0));
+        assert!((row.nees.unwrap() - 2.0).abs() < 1e-12);
+        assert!((row.error - (1.5f64.powi(2) + 0.5f64.powi(2)).sqrt()).abs() < 1e-12);
+        // Correlated: P = [[2, 1], [1, 2]], d = (1, 1): d' P^-1 d = 2/3.
+        let e = estimate(Vec2::new(0.0, 0.0), [2.0, 1.0, 1.0, 2.0]);
+        let row = EstimateRow::new(1, 0, "lifo", &e, Vec2::new(1.0, 1.0));
+        assert!((row.nees.unwrap() - 2.0 / 3.0).abs() < 1e-12);
+        // A belief in one cell has no covariance to normalise by.
+        let e = estimate(Vec2::new(0.0, 0.0), [0.0; 4]);
+        assert_eq!(EstimateRow::new(1, 0, "lifo", &e, Vec2::new(1.0, 1.0)).nees, None);
     }
 }
