@@ -208,7 +208,7 @@ fn ring_run(n: usize) -> (f64, f64, usize) {
                 .filter(|e| e.1 == i && k > 1)
                 .filter_map(|e| match &sent[e.0] {
                     Payload::Fifo { pairs, track_list } => Some(Incoming { pairs, track_list }),
-                    Payload::Lifo(_) => None,
+                    _ => None,
                 })
                 .collect();
             f.step(k, pair(i, k), &incoming).expect("runs");

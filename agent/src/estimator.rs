@@ -1,13 +1,14 @@
 //! One shape for every distributed estimator an agent can run side by side
 //! on the same readings: take what arrived, fuse, say what to send.
 
-use protocol::agent_to_agent::{Pair, Payload};
+use protocol::agent_to_agent::{Pair, Payload, TrackRow};
 use protocol::orchestrator_to_agent::{AgentSpec, EstimatorKind};
 use protocol::{Step, TargetId};
 
 use crate::dbf::{BuildError, FifoDbf, Incoming, LifoDbf, StepError};
 use crate::filter::grid::Grid;
 use crate::filter::pdf::Pdf;
+use crate::filter::{BayesFilter, GridFilter, ParticleFilter, ParticleParams, DEFAULT_PARTICLES};
 
 pub trait Estimator {
     fn kind(&self) -> EstimatorKind;
@@ -33,108 +34,142 @@ pub enum EstimatorError {
     Build(#[from] BuildError),
 }
 
+/// The random streams of the particle-filter estimators, mixed with the run
+/// seed and the agent id ([`ParticleParams::new`]). Arbitrary 64-bit
+/// constants, one per kind, so that an agent's LIFO-PF and FIFO-PF (and its
+/// sensor) never draw the same noise.
+const LIFO_PF_STREAM: u64 = 0x3C6E_F372_FE94_F82B;
+const FIFO_PF_STREAM: u64 = 0xA54F_F53A_5F1D_36F1;
+
 /// The estimator `kind` for the agent of `spec`. LIFO needs nothing for a
 /// restart (`spec.first_step > 1`): it starts from the prior and takes what
 /// arrives. FIFO is told, so that it can catch up with what the others say
 /// its previous incarnation had fused.
+///
+/// The particle-filter kinds run [`DEFAULT_PARTICLES`] particles per
+/// target until the scenario says how many.
 pub fn build(kind: EstimatorKind, spec: &AgentSpec, grid: &Grid) -> Result<Box<dyn Estimator>, EstimatorError> {
+    let particles = |stream| ParticleParams::new(DEFAULT_PARTICLES, spec.seed, spec.agent, stream);
     Ok(match kind {
-        EstimatorKind::Fifo => {
-            let mut fifo = FifoDbf::new(
-                spec.agent,
-                grid.clone(),
-                spec.sensors.clone(),
-                spec.targets.clone(),
-                spec.fifo,
-                spec.first_step,
-            )?;
-            // Steps while no process of this robot ran: nobody will ever
-            // have its pairs of them, so it says so with empty ones.
-            if spec.first_step > 1 {
-                fifo.fill_own_gap(spec.previous_last_step + 1..=spec.first_step - 1)?;
-            }
-            Box::new(Fifo(fifo))
+        EstimatorKind::Lifo => Box::new(Lifo { dbf: lifo::<GridFilter>(spec, grid, &())?, kind }),
+        EstimatorKind::Fifo => Box::new(Fifo { dbf: fifo::<GridFilter>(spec, grid, &())?, kind }),
+        EstimatorKind::LifoPf => {
+            Box::new(Lifo { dbf: lifo::<ParticleFilter>(spec, grid, &particles(LIFO_PF_STREAM))?, kind })
         }
-        EstimatorKind::Lifo => Box::new(Lifo(LifoDbf::new(
-            spec.agent,
-            grid.clone(),
-            spec.sensors.clone(),
-            spec.targets.clone(),
-        )?)),
+        EstimatorKind::FifoPf => {
+            Box::new(Fifo { dbf: fifo::<ParticleFilter>(spec, grid, &particles(FIFO_PF_STREAM))?, kind })
+        }
     })
 }
 
-struct Lifo(LifoDbf);
+fn lifo<F: BayesFilter>(spec: &AgentSpec, grid: &Grid, params: &F::Params) -> Result<LifoDbf<F>, BuildError> {
+    LifoDbf::with_filter(spec.agent, grid.clone(), spec.sensors.clone(), spec.targets.clone(), params)
+}
 
-impl Estimator for Lifo {
+fn fifo<F: BayesFilter>(spec: &AgentSpec, grid: &Grid, params: &F::Params) -> Result<FifoDbf<F>, BuildError> {
+    let mut fifo = FifoDbf::with_filter(
+        spec.agent,
+        grid.clone(),
+        spec.sensors.clone(),
+        spec.targets.clone(),
+        spec.fifo,
+        spec.first_step,
+        params,
+    )?;
+    // Steps while no process of this robot ran: nobody will ever have its
+    // pairs of them, so it says so with empty ones.
+    if spec.first_step > 1 {
+        fifo.fill_own_gap(spec.previous_last_step + 1..=spec.first_step - 1)?;
+    }
+    Ok(fifo)
+}
+
+/// LIFO-DBF on either Bayes filter; `kind` says which, and so which
+/// payload variant it speaks.
+struct Lifo<F: BayesFilter> {
+    dbf: LifoDbf<F>,
+    kind: EstimatorKind,
+}
+
+impl<F: BayesFilter> Estimator for Lifo<F> {
     fn kind(&self) -> EstimatorKind {
-        EstimatorKind::Lifo
+        self.kind
     }
 
     fn step(&mut self, k: Step, own: &Pair, received: &[&Payload]) -> Result<Vec<bool>, StepError> {
         let cbs: Vec<&[Pair]> = received.iter().map(|p| p.pairs()).collect();
-        Ok(self.0.step(k, own.clone(), &cbs)?.diverged)
+        Ok(self.dbf.step(k, own.clone(), &cbs)?.diverged)
     }
 
     fn payload(&self) -> Payload {
-        Payload::Lifo(self.0.outgoing())
+        let pairs = self.dbf.outgoing();
+        match self.kind {
+            EstimatorKind::LifoPf => Payload::LifoPf(pairs),
+            _ => Payload::Lifo(pairs),
+        }
     }
 
     fn posterior(&self, target: TargetId) -> Option<&Pdf> {
-        self.0.posterior(target)
+        self.dbf.posterior(target)
     }
 
     fn cb_pairs(&self) -> usize {
-        self.0.buffer().len()
+        self.dbf.buffer().len()
     }
 
     fn stored_lag(&self, k: Step) -> Step {
-        k.saturating_sub(self.0.stored_time())
+        k.saturating_sub(self.dbf.stored_time())
     }
 
     fn lost_pairs(&self) -> u64 {
-        self.0.lost_pairs()
+        self.dbf.lost_pairs()
     }
 }
 
-struct Fifo(FifoDbf);
+/// FIFO-DBF on either Bayes filter; `kind` says which, and so which
+/// payload variant it speaks.
+struct Fifo<F: BayesFilter> {
+    dbf: FifoDbf<F>,
+    kind: EstimatorKind,
+}
 
-impl Estimator for Fifo {
+impl<F: BayesFilter> Estimator for Fifo<F> {
     fn kind(&self) -> EstimatorKind {
-        EstimatorKind::Fifo
+        self.kind
     }
 
-    /// Payloads of another kind are skipped (the runtime passes only FIFO
-    /// ones).
+    /// Payloads without a track list (LIFO ones) are skipped; the runtime
+    /// passes only this kind's.
     fn step(&mut self, k: Step, own: &Pair, received: &[&Payload]) -> Result<Vec<bool>, StepError> {
         let incoming: Vec<Incoming<'_>> = received
             .iter()
-            .filter_map(|p| match p {
-                Payload::Fifo { pairs, track_list } => Some(Incoming { pairs, track_list }),
-                Payload::Lifo(_) => None,
-            })
+            .filter_map(|p| Some(Incoming { pairs: p.pairs(), track_list: p.track_list()? }))
             .collect();
-        Ok(self.0.step(k, own.clone(), &incoming)?.diverged)
+        Ok(self.dbf.step(k, own.clone(), &incoming)?.diverged)
     }
 
     fn payload(&self) -> Payload {
-        self.0.payload()
+        let (pairs, track_list): (Vec<Pair>, Vec<TrackRow>) = self.dbf.outgoing();
+        match self.kind {
+            EstimatorKind::FifoPf => Payload::FifoPf { pairs, track_list },
+            _ => Payload::Fifo { pairs, track_list },
+        }
     }
 
     fn posterior(&self, target: TargetId) -> Option<&Pdf> {
-        self.0.posterior(target)
+        self.dbf.posterior(target)
     }
 
     fn cb_pairs(&self) -> usize {
-        self.0.buffer().len()
+        self.dbf.buffer().len()
     }
 
     fn stored_lag(&self, k: Step) -> Step {
-        k.saturating_sub(self.0.stored_time())
+        k.saturating_sub(self.dbf.stored_time())
     }
 
     fn lost_pairs(&self) -> u64 {
-        self.0.lost_pairs()
+        self.dbf.lost_pairs()
     }
 }
 
@@ -190,14 +225,61 @@ mod tests {
             assert_eq!(fifo.step(k, &pair(0, k), &received).expect("runs"), vec![false]);
             peer.step(k, &pair(1, k), &[]).expect("runs");
         }
-        let rows = match fifo.payload() {
-            Payload::Fifo { track_list, .. } => track_list.len(),
-            Payload::Lifo(_) => 0,
-        };
+        let rows = fifo.payload().track_list().map_or(0, <[TrackRow]>::len);
         assert_eq!(rows, 2, "one TL row per robot");
         assert_eq!(fifo.stored_lag(3), 1, "time 2 is complete, time 3 is not");
         assert_eq!(fifo.lost_pairs(), 0);
         assert!(fifo.cb_pairs() >= 2);
+    }
+
+    /// Every kind builds; each speaks its own payload variant, so that the
+    /// runtime's routing by `Payload::kind` hands it only its own kind's.
+    #[test]
+    fn every_kind_builds_and_speaks_its_own_payload() {
+        let s = spec(0, FifoOptions::default(), 1);
+        let grid = Grid::new(s.grid).expect("valid grid");
+        for kind in EstimatorKind::ALL {
+            let mut peer = build(kind, &spec(1, FifoOptions::default(), 1), &grid).expect("builds");
+            let mut est = build(kind, &s, &grid).expect("builds");
+            assert_eq!(est.kind(), kind);
+            for k in 1..=3 {
+                let from_peer = peer.payload();
+                assert_eq!(from_peer.kind(), kind);
+                let received: Vec<&Payload> = if k > 1 { vec![&from_peer] } else { vec![] };
+                assert_eq!(est.step(k, &pair(0, k), &received).expect("runs"), vec![false]);
+                peer.step(k, &pair(1, k), &[]).expect("runs");
+            }
+            assert_eq!(est.payload().kind(), kind);
+            assert_eq!(est.payload().track_list().is_some(), kind.is_fifo());
+            let pdf = est.posterior(0).expect("one target");
+            assert!((pdf.as_slice().iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            assert!(est.cb_pairs() >= 2, "own and peer's pairs, {kind:?}");
+            assert_eq!(est.lost_pairs(), 0);
+        }
+    }
+
+    /// The particle estimators' noise is a function of the spec: the same
+    /// spec gives the same PDFs bit for bit, another seed other ones.
+    #[test]
+    fn particle_estimators_are_seeded_by_the_spec() {
+        let run = |seed: u64, kind: EstimatorKind| {
+            let mut s = spec(0, FifoOptions::default(), 1);
+            s.seed = seed;
+            let grid = Grid::new(s.grid).expect("valid grid");
+            let mut est = build(kind, &s, &grid).expect("builds");
+            let mut own = pair(0, 1);
+            own.readings = vec![protocol::agent_to_agent::TargetReading {
+                target: 0,
+                reading: protocol::sensor::Reading::Scalar(3.0),
+            }];
+            est.step(1, &own, &[]).expect("runs");
+            est.posterior(0).expect("one target").clone()
+        };
+        for kind in [EstimatorKind::LifoPf, EstimatorKind::FifoPf] {
+            assert_eq!(run(3, kind), run(3, kind));
+            assert_ne!(run(3, kind), run(4, kind));
+        }
+        assert_ne!(run(3, EstimatorKind::LifoPf), run(3, EstimatorKind::FifoPf), "own streams");
     }
 
     #[test]

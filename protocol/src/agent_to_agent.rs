@@ -51,6 +51,11 @@ impl TrackRow {
 }
 
 /// The communication buffer of one estimator.
+///
+/// The particle-filter estimators exchange exactly what their grid twins
+/// do, under a variant of their own: an agent running both keeps two
+/// buffers, and each payload must reach the estimator that sent it. Variant
+/// order is the wire format: new variants go at the end.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Payload {
     /// LIFO: at most one pair per robot, the latest the sender knows.
@@ -58,6 +63,10 @@ pub enum Payload {
     /// FIFO: every pair the sender holds, and its track list (one row per
     /// robot, indexed by agent id).
     Fifo { pairs: Vec<Pair>, track_list: Vec<TrackRow> },
+    /// LIFO-PF: the same buffer as [`Payload::Lifo`].
+    LifoPf(Vec<Pair>),
+    /// FIFO-PF: the same buffer and track list as [`Payload::Fifo`].
+    FifoPf { pairs: Vec<Pair>, track_list: Vec<TrackRow> },
 }
 
 impl Payload {
@@ -65,12 +74,27 @@ impl Payload {
         match self {
             Payload::Lifo(_) => EstimatorKind::Lifo,
             Payload::Fifo { .. } => EstimatorKind::Fifo,
+            Payload::LifoPf(_) => EstimatorKind::LifoPf,
+            Payload::FifoPf { .. } => EstimatorKind::FifoPf,
         }
     }
 
     pub fn pairs(&self) -> &[Pair] {
         match self {
-            Payload::Lifo(pairs) | Payload::Fifo { pairs, .. } => pairs,
+            Payload::Lifo(pairs)
+            | Payload::Fifo { pairs, .. }
+            | Payload::LifoPf(pairs)
+            | Payload::FifoPf { pairs, .. } => pairs,
+        }
+    }
+
+    /// The track list of a FIFO payload (either filter), `None` for LIFO.
+    pub fn track_list(&self) -> Option<&[TrackRow]> {
+        match self {
+            Payload::Fifo { track_list, .. } | Payload::FifoPf { track_list, .. } => {
+                Some(track_list)
+            }
+            Payload::Lifo(_) | Payload::LifoPf(_) => None,
         }
     }
 }

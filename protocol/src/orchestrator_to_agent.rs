@@ -8,23 +8,46 @@ use crate::{AgentId, GridSpec, Header, Pose, Step, SwarmId, Vec2};
 
 /// Which distributed estimator an agent runs. Every agent of a swarm runs
 /// the same list, so their buffers can be matched by kind.
+///
+/// Variant order is the wire format (postcard is positional): new kinds go
+/// at the end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum EstimatorKind {
     /// Latest-In-and-Full-Out with the grid filter (DBF.md section 3).
     Lifo,
     /// Full-In-and-Full-Out with track lists and the grid filter (section 4).
     Fifo,
+    /// LIFO's buffers and fusion schedule with an SIR particle filter
+    /// (dissertation Algorithm 1) in place of the grid filter.
+    LifoPf,
+    /// FIFO's buffers, track lists and fusion schedule with an SIR particle
+    /// filter in place of the grid filter.
+    FifoPf,
 }
 
 impl EstimatorKind {
-    pub const ALL: [EstimatorKind; 2] = [EstimatorKind::Lifo, EstimatorKind::Fifo];
+    pub const ALL: [EstimatorKind; 4] =
+        [EstimatorKind::Lifo, EstimatorKind::Fifo, EstimatorKind::LifoPf, EstimatorKind::FifoPf];
 
     /// The name in configs, `estimates.csv` and `pdf/`.
     pub fn name(&self) -> &'static str {
         match self {
             EstimatorKind::Lifo => "lifo",
             EstimatorKind::Fifo => "fifo",
+            EstimatorKind::LifoPf => "lifo-pf",
+            EstimatorKind::FifoPf => "fifo-pf",
         }
+    }
+
+    /// Whether it exchanges FIFO buffers and track lists (and so takes
+    /// [`FifoOptions`]).
+    pub fn is_fifo(&self) -> bool {
+        matches!(self, EstimatorKind::Fifo | EstimatorKind::FifoPf)
+    }
+
+    /// Whether its Bayes filter is the particle filter rather than the grid.
+    pub fn is_particle(&self) -> bool {
+        matches!(self, EstimatorKind::LifoPf | EstimatorKind::FifoPf)
     }
 
     pub fn from_name(name: &str) -> Option<Self> {

@@ -97,11 +97,13 @@ pub fn check_agent_message(m: &AgentMessage, ctx: &Context, owner: u16) -> Resul
     check_header(&m.header, ctx, owner)?;
     at_most("payloads", m.payloads.len(), crate::orchestrator_to_agent::EstimatorKind::ALL.len())?;
     for payload in &m.payloads {
+        // The particle-filter payloads carry the same buffers as their grid
+        // twins and are held to the same bounds.
         match payload {
-            Payload::Lifo(pairs) => {
+            Payload::Lifo(pairs) | Payload::LifoPf(pairs) => {
                 at_most("LIFO pairs", pairs.len(), ctx.n_agents)?;
             }
-            Payload::Fifo { pairs, track_list } => {
+            Payload::Fifo { pairs, track_list } | Payload::FifoPf { pairs, track_list } => {
                 // At most one pair per robot and step: anything more is not a
                 // buffer but a flood.
                 at_most("FIFO pairs", pairs.len(), ctx.n_agents * m.header.step as usize)?;
@@ -244,6 +246,23 @@ mod tests {
         assert_eq!(check_agent_message(&fifo(3, 3, 1), &ctx(), 1), Ok(()));
         assert_eq!(check_agent_message(&fifo(3, 2, 1), &ctx(), 1), Err(Invalid::TrackList { rows: 2, expected: 3 }));
         assert_eq!(check_agent_message(&fifo(3, 3, 2), &ctx(), 1), Err(Invalid::TrackRow));
+    }
+
+    #[test]
+    fn particle_payloads_are_held_to_their_twins_bounds() {
+        let lifo_pf = |pairs: Vec<Pair>| AgentMessage { header: header(1, 3), payloads: vec![Payload::LifoPf(pairs)] };
+        assert_eq!(check_agent_message(&lifo_pf(vec![pair(2, 3)]), &ctx(), 1), Ok(()));
+        assert!(matches!(check_agent_message(&lifo_pf(vec![pair(0, 1); 4]), &ctx(), 1), Err(Invalid::TooMany { .. })));
+        assert_eq!(check_agent_message(&lifo_pf(vec![pair(3, 3)]), &ctx(), 1), Err(Invalid::AgentOutOfRange(3)));
+        let fifo_pf = |rows: usize, bitmap: usize| {
+            let mut m = fifo(3, rows, bitmap);
+            let Payload::Fifo { pairs, track_list } = m.payloads.remove(0) else { unreachable!() };
+            m.payloads.push(Payload::FifoPf { pairs, track_list });
+            m
+        };
+        assert_eq!(check_agent_message(&fifo_pf(3, 1), &ctx(), 1), Ok(()));
+        assert_eq!(check_agent_message(&fifo_pf(2, 1), &ctx(), 1), Err(Invalid::TrackList { rows: 2, expected: 3 }));
+        assert_eq!(check_agent_message(&fifo_pf(3, 2), &ctx(), 1), Err(Invalid::TrackRow));
     }
 
     #[test]

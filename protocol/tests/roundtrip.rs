@@ -51,6 +51,9 @@ fn payload() -> impl Strategy<Value = Payload> {
         prop::collection::vec(pair(), 0..12).prop_map(Payload::Lifo),
         (prop::collection::vec(pair(), 0..12), prop::collection::vec(track_row(), 0..12))
             .prop_map(|(pairs, track_list)| Payload::Fifo { pairs, track_list }),
+        prop::collection::vec(pair(), 0..12).prop_map(Payload::LifoPf),
+        (prop::collection::vec(pair(), 0..12), prop::collection::vec(track_row(), 0..12))
+            .prop_map(|(pairs, track_list)| Payload::FifoPf { pairs, track_list }),
     ]
 }
 
@@ -60,9 +63,10 @@ fn agent_message() -> impl Strategy<Value = AgentMessage> {
 }
 
 fn estimate() -> impl Strategy<Value = Estimate> {
-    (vec2(), vec2(), 0.0..10.0f64, any::<u32>(), prop::option::of(prop::collection::vec(0.0..1.0f64, 0..16)))
-        .prop_map(|(map, mean, entropy, bytes, pdf)| Estimate {
-            estimator: EstimatorKind::Lifo,
+    let kind = prop::sample::select(EstimatorKind::ALL.to_vec());
+    (kind, vec2(), vec2(), 0.0..10.0f64, any::<u32>(), prop::option::of(prop::collection::vec(0.0..1.0f64, 0..16)))
+        .prop_map(|(estimator, map, mean, entropy, bytes, pdf)| Estimate {
+            estimator,
             target: 0,
             map,
             mean,

@@ -1,7 +1,7 @@
 //! Pins the wire format. If one of these fails, the layout of a message
 //! changed: bump `PROTOCOL_VERSION` and re-pin the bytes deliberately.
 
-use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading};
+use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading, TrackRow};
 use protocol::agent_to_orchestrator::{Inbox, Upward};
 use protocol::orchestrator_to_agent::{Command, Tick};
 use protocol::sensor::Reading;
@@ -35,9 +35,26 @@ fn agent_message_golden_bytes() {
     let bytes = encode(&sample_message());
     assert_eq!(
         hex(&bytes),
-        "03888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
+        "04888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
     );
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(sample_message()));
+}
+
+/// The particle-filter payloads are variants 2 and 3, after the grid ones.
+#[test]
+fn particle_payload_golden_bytes() {
+    let m = AgentMessage {
+        header: header(3, 1),
+        payloads: vec![
+            Payload::LifoPf(vec![]),
+            Payload::FifoPf { pairs: vec![], track_list: vec![TrackRow { time: 1, has: vec![3] }] },
+        ],
+    };
+    let bytes = encode(&m);
+    // payloads: 2; LifoPf = 02, no pairs; FifoPf = 03, no pairs, one row
+    // (time 1, bitmap of one byte 0x03).
+    assert_eq!(hex(&bytes), "04888e98a8c0e08081010103020200030001010103");
+    assert_eq!(decode::<AgentMessage>(&bytes), Ok(m));
 }
 
 #[test]
@@ -53,7 +70,7 @@ fn tick_golden_bytes() {
     let bytes = encode(&tick);
     assert_eq!(
         hex(&bytes),
-        "0300888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e40020002010001"
+        "0400888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e40020002010001"
     );
     assert_eq!(decode::<Command>(&bytes), Ok(tick));
 }

@@ -7,6 +7,10 @@
 //! pairs at the times up to `xi`. So a PDF computed for `xi` in an earlier
 //! step is still the right one as long as no pair of a time `<= xi` has
 //! arrived since, and reusing it gives bit-for-bit what recomputing would.
+//! The beliefs are of any type `B`: a grid PDF, or a particle set, whose
+//! steps are just as much a function of (belief, pairs, time) because their
+//! noise is drawn per time (`filter/particle/rng.rs`), so the cache is used
+//! for particles too.
 //! Nothing else is cached: in particular nothing about times at or before
 //! the stored time, the only ones trimming touches, so trimmed and
 //! untrimmed runs fuse the same sets the same way (Theorem 3).
@@ -14,8 +18,6 @@
 use std::collections::{BTreeMap, VecDeque};
 
 use protocol::Step;
-
-use crate::filter::Pdf;
 
 /// What one step's run must do, decided from the CB alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,14 +35,15 @@ pub(crate) struct Plan {
     pub(crate) dirty: Step,
 }
 
-#[derive(Debug, Clone, PartialEq, Default)]
-pub(crate) struct Chain {
-    /// How many of the latest times keep their PDFs (0: no reuse). Memory
-    /// is `depth * targets * cells` floats.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Chain<B> {
+    /// How many of the latest times keep their beliefs (0: no reuse).
+    /// Memory is `depth * targets` beliefs: `cells` floats each on the
+    /// grid, `3 * particles + cells` for a particle set.
     depth: usize,
-    /// The PDFs (one per target) after the update at each time, for
+    /// The beliefs (one per target) after the update at each time, for
     /// contiguous times after the stored time, oldest first.
-    cached: VecDeque<(Step, Vec<Pdf>)>,
+    cached: VecDeque<(Step, Vec<B>)>,
     /// Per time after the stored time, per target: whether its predict or
     /// update diverged when it was last computed. Kept for every such time
     /// (a few bytes each), so that a step reports the same divergence
@@ -48,9 +51,9 @@ pub(crate) struct Chain {
     diverged: BTreeMap<Step, Vec<bool>>,
 }
 
-impl Chain {
-    pub(crate) fn new(depth: usize) -> Chain {
-        Chain { depth, ..Chain::default() }
+impl<B: Clone> Chain<B> {
+    pub(crate) fn new(depth: usize) -> Chain<B> {
+        Chain { depth, cached: VecDeque::new(), diverged: BTreeMap::new() }
     }
 
     pub(crate) fn depth(&self) -> usize {
@@ -79,9 +82,9 @@ impl Chain {
     pub(crate) fn run(
         &mut self,
         plan: Plan,
-        stored: &mut Vec<Pdf>,
-        mut fuse: impl FnMut(Step, &mut [Pdf]) -> Vec<bool>,
-    ) -> (Vec<Pdf>, Vec<bool>) {
+        stored: &mut Vec<B>,
+        mut fuse: impl FnMut(Step, &mut [B]) -> Vec<bool>,
+    ) -> (Vec<B>, Vec<bool>) {
         let Plan { stored_time, advance_to, k, dirty } = plan;
         let dirty = dirty.max(stored_time + 1);
         while self.cached.back().is_some_and(|(t, _)| *t >= dirty) {
@@ -134,7 +137,7 @@ impl Chain {
 
     /// Remembers the PDFs of `xi`, keeping the cache contiguous and at
     /// most `depth` long.
-    fn push(&mut self, xi: Step, pdfs: &[Pdf]) {
+    fn push(&mut self, xi: Step, pdfs: &[B]) {
         if self.cached.back().is_some_and(|(t, _)| t + 1 != xi) {
             self.cached.clear();
         }
@@ -154,7 +157,7 @@ impl Chain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::filter::Grid;
+    use crate::filter::{Grid, Pdf};
     use protocol::GridSpec;
 
     /// A stand-in filter: every time multiplies cell 0 by `1 + xi * w(xi)`,

@@ -8,6 +8,11 @@
 //! held for each time, moving the stored PDF on over the contiguous times
 //! that are complete. Then the own TL row, trimming, and the payload.
 //! Static targets run the same algorithm; their prediction is the identity.
+//!
+//! The Bayes filter is a type parameter ([`BayesFilter`]): the grid filter
+//! by default, the particle filter for FIFO-PF, which stores a particle set
+//! where the grid stores a PDF. The replay cache works for both
+//! (`chain.rs`).
 
 use std::ops::RangeInclusive;
 
@@ -23,18 +28,20 @@ pub use super::fifo_outcome::{FifoLosses, FifoOutcome, Incoming};
 use super::intake::Fusable;
 use super::track::{observations, predict_update};
 use super::track_list::TrackList;
-use crate::filter::{Grid, Pdf, Predictor};
+use crate::filter::{BayesFilter, Grid, GridFilter, Pdf};
 use crate::sensor::validate;
 
 /// How many of the latest times keep their PDFs between steps by default
 /// ([`FifoDbf::set_replay_depth`]): enough for the times that still take
 /// arrivals in a well-connected swarm, few enough that a 100x100 grid costs
-/// under a megabyte per target.
+/// under a megabyte per target (about two for FIFO-PF's 4000 particles and
+/// their histogram).
 pub const DEFAULT_REPLAY_DEPTH: usize = 12;
 
-/// The FIFO distributed Bayesian filter of one robot.
+/// The FIFO distributed Bayesian filter of one robot, on the grid filter
+/// unless `F` says otherwise.
 #[derive(Debug, Clone)]
-pub struct FifoDbf {
+pub struct FifoDbf<F: BayesFilter = GridFilter> {
     own: AgentId,
     grid: Grid,
     /// Every robot's sensor, indexed by agent id.
@@ -45,25 +52,26 @@ pub struct FifoDbf {
     first_step: Step,
     buffer: FifoBuffer,
     track_list: TrackList,
-    predictors: Vec<Predictor>,
+    /// One Bayes filter per target.
+    filters: Vec<F>,
     /// `P_sto` per target, of time `stored_time`.
-    stored: Vec<Pdf>,
+    stored: Vec<F::Belief>,
     stored_time: Step,
     /// Whether the stored PDF has moved on from the prior. A restarted
     /// agent's skip keeps the prior, so it may skip again.
     advanced: bool,
     /// The final `P_tmp` per target: the estimates.
-    estimate: Vec<Pdf>,
-    chain: Chain,
+    estimate: Vec<F::Belief>,
+    chain: Chain<F::Belief>,
     last_step: Step,
     losses: FifoLosses,
     rejected_readings: u64,
 }
 
 impl FifoDbf {
-    /// A filter for robot `own` with uniform priors. `sensors` holds every
-    /// robot's sensor (its length is the swarm size), `targets` one model
-    /// per target; `first_step` is 1, or later for an agent restarted
+    /// A grid filter for robot `own` with uniform priors. `sensors` holds
+    /// every robot's sensor (its length is the swarm size), `targets` one
+    /// model per target; `first_step` is 1, or later for an agent restarted
     /// mid-run.
     pub fn new(
         own: AgentId,
@@ -73,6 +81,28 @@ impl FifoDbf {
         options: FifoOptions,
         first_step: Step,
     ) -> Result<FifoDbf, BuildError> {
+        FifoDbf::with_filter(own, grid, sensors, targets, options, first_step, &())
+    }
+
+    /// The payload of the grid filter, [`Payload::Fifo`].
+    pub fn payload(&self) -> Payload {
+        let (pairs, track_list) = self.outgoing();
+        Payload::Fifo { pairs, track_list }
+    }
+}
+
+impl<F: BayesFilter> FifoDbf<F> {
+    /// [`FifoDbf::new`] on the Bayes filter `F`, built per target with
+    /// `params`.
+    pub fn with_filter(
+        own: AgentId,
+        grid: Grid,
+        sensors: Vec<SensorSpec>,
+        targets: Vec<TargetModel>,
+        options: FifoOptions,
+        first_step: Step,
+        params: &F::Params,
+    ) -> Result<FifoDbf<F>, BuildError> {
         let n = sensors.len();
         if n == 0 {
             return Err(BuildError::NoAgents);
@@ -95,14 +125,17 @@ impl FifoDbf {
         for (agent, s) in sensors.iter().enumerate() {
             validate(s).map_err(|source| BuildError::Sensor { agent, source })?;
         }
-        let predictors = targets
+        let filters = targets
             .iter()
             .enumerate()
             .map(|(target, m)| {
-                Predictor::new(&grid, m).map_err(|source| BuildError::Target { target, source })
+                // `targets.len()` fits a target id: checked above.
+                F::new(&grid, m, target as TargetId, params)
+                    .map_err(|source| BuildError::Target { target, source })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let prior = vec![Pdf::uniform(&grid); targets.len()];
+        let uniform = Pdf::uniform(&grid);
+        let prior: Vec<F::Belief> = filters.iter().map(|f| f.prior(&grid, &uniform)).collect();
         Ok(FifoDbf {
             own,
             grid,
@@ -111,7 +144,7 @@ impl FifoDbf {
             first_step,
             buffer: FifoBuffer::new(n),
             track_list: TrackList::new(n, own),
-            predictors,
+            filters,
             stored: prior.clone(),
             stored_time: 0,
             advanced: false,
@@ -131,12 +164,13 @@ impl FifoDbf {
         let prior = Pdf::from_weights(&self.grid, weights)
             .map_err(|source| BuildError::Prior { target, source })?;
         let t = usize::from(target);
-        let (Some(stored), Some(estimate)) = (self.stored.get_mut(t), self.estimate.get_mut(t))
+        let (Some(filter), Some(stored), Some(estimate)) =
+            (self.filters.get(t), self.stored.get_mut(t), self.estimate.get_mut(t))
         else {
             return Err(BuildError::NoSuchTarget(target));
         };
-        *stored = prior.clone();
-        *estimate = prior;
+        *stored = filter.prior(&self.grid, &prior);
+        *estimate = stored.clone();
         Ok(())
     }
 
@@ -204,7 +238,7 @@ impl FifoDbf {
         }
         let n = self.sensors.len();
         let mut outcome = FifoOutcome {
-            diverged: vec![false; self.predictors.len()],
+            diverged: vec![false; self.filters.len()],
             fresh_pairs: 0,
             rejected_buffers: 0,
             trimmed: 0,
@@ -290,7 +324,7 @@ impl FifoDbf {
     /// cannot have produced (they are never fused).
     fn count_refused(&mut self, pair: &Pair) {
         if let Some(spec) = self.sensors.get(usize::from(pair.agent)) {
-            self.rejected_readings += Fusable::from_pair(pair, spec, self.predictors.len()).1;
+            self.rejected_readings += Fusable::from_pair(pair, spec, self.filters.len()).1;
         }
     }
 
@@ -314,21 +348,22 @@ impl FifoDbf {
             }
         }
         let plan = Plan { stored_time: self.stored_time, advance_to, k, dirty };
-        let Self { buffer, sensors, predictors, grid, chain, stored, .. } = self;
-        let n_targets = predictors.len();
-        let (estimate, diverged) = chain.run(plan, stored, |xi, pdfs| {
+        let Self { buffer, sensors, filters, grid, chain, stored, .. } = self;
+        let n_targets = filters.len();
+        let (estimate, diverged) = chain.run(plan, stored, |xi, beliefs| {
             let held: Vec<Fusable> = buffer
                 .at(xi)
                 .filter_map(|p| {
                     Some(Fusable::from_pair(p, sensors.get(usize::from(p.agent))?, n_targets).0)
                 })
                 .collect();
-            pdfs.iter_mut()
-                .zip(predictors.iter())
+            beliefs
+                .iter_mut()
+                .zip(filters.iter())
                 .enumerate()
-                .map(|(t, (pdf, predictor))| {
+                .map(|(t, (belief, filter))| {
                     let obs = observations(&held, t as TargetId, sensors);
-                    predict_update(predictor, pdf, grid, &obs)
+                    predict_update(filter, belief, grid, xi, &obs)
                 })
                 .collect()
         });
@@ -340,17 +375,23 @@ impl FifoDbf {
 
     /// The estimate of `target` after the last step (the prior before any).
     pub fn posterior(&self, target: TargetId) -> Option<&Pdf> {
-        self.estimate.get(usize::from(target))
+        self.estimate.get(usize::from(target)).map(F::pdf)
     }
 
     /// All estimates, in target order.
     pub fn posteriors(&self) -> impl Iterator<Item = &Pdf> {
-        self.estimate.iter()
+        self.estimate.iter().map(F::pdf)
+    }
+
+    /// The belief behind [`posterior`](Self::posterior): the PDF itself for
+    /// the grid filter, the particle set for the particle filter.
+    pub fn belief(&self, target: TargetId) -> Option<&F::Belief> {
+        self.estimate.get(usize::from(target))
     }
 
     /// The stored PDF `P_sto` of `target`, of time [`stored_time`](Self::stored_time).
     pub fn stored(&self, target: TargetId) -> Option<&Pdf> {
-        self.stored.get(usize::from(target))
+        self.stored.get(usize::from(target)).map(F::pdf)
     }
 
     /// `t_s`: every robot's pairs of every time up to it are in the stored
@@ -362,11 +403,6 @@ impl FifoDbf {
     /// The CB and TL to send at the end of the step.
     pub fn outgoing(&self) -> (Vec<Pair>, Vec<TrackRow>) {
         (self.buffer.pairs(), self.track_list.to_rows())
-    }
-
-    pub fn payload(&self) -> Payload {
-        let (pairs, track_list) = self.outgoing();
-        Payload::Fifo { pairs, track_list }
     }
 
     pub fn buffer(&self) -> &FifoBuffer {
@@ -394,7 +430,7 @@ impl FifoDbf {
     }
 
     pub fn n_targets(&self) -> usize {
-        self.predictors.len()
+        self.filters.len()
     }
 
     /// The last step run (0 before the first).

@@ -6,6 +6,10 @@
 //! static target fuses it straight into its PDF. A moving target files it
 //! under its time and reruns the Bayes filter from its stored PDF (of the
 //! time up to which every robot's pairs are in) to the current step.
+//!
+//! The Bayes filter is a type parameter ([`BayesFilter`]): the grid filter
+//! by default, the particle filter for LIFO-PF. The schedule above is the
+//! same for both.
 
 use protocol::agent_to_agent::Pair;
 use protocol::orchestrator_to_agent::TargetModel;
@@ -17,7 +21,7 @@ use super::history::History;
 use super::intake::Fusable;
 use super::lifo::LifoBuffer;
 use super::track::{observations, predict_update, Track};
-use crate::filter::{update, Grid, Pdf};
+use crate::filter::{BayesFilter, Grid, GridFilter, Pdf};
 use crate::sensor::validate;
 
 /// Pairs that will never be part of this robot's estimate. LIFO loses
@@ -51,9 +55,10 @@ pub struct StepOutcome {
     pub rejected_buffers: usize,
 }
 
-/// The LIFO distributed Bayesian filter of one robot.
+/// The LIFO distributed Bayesian filter of one robot, on the grid filter
+/// unless `F` says otherwise.
 #[derive(Debug, Clone)]
-pub struct LifoDbf {
+pub struct LifoDbf<F: BayesFilter = GridFilter> {
     own: AgentId,
     grid: Grid,
     /// Every robot's sensor, indexed by agent id: others' readings are
@@ -64,7 +69,7 @@ pub struct LifoDbf {
     /// LIFO entry of a source only moves forward, so this is what makes
     /// every pair fused once.
     last_taken: Vec<Step>,
-    tracks: Vec<Track>,
+    tracks: Vec<Track<F>>,
     /// Pairs after the stored time, shared by all moving targets (they see
     /// the same pairs, so they advance together).
     history: History,
@@ -74,15 +79,29 @@ pub struct LifoDbf {
 }
 
 impl LifoDbf {
-    /// A filter for robot `own`, with uniform priors. `sensors` holds every
-    /// robot's sensor (its length is the swarm size); `targets` one model
-    /// per target.
+    /// A grid filter for robot `own`, with uniform priors. `sensors` holds
+    /// every robot's sensor (its length is the swarm size); `targets` one
+    /// model per target.
     pub fn new(
         own: AgentId,
         grid: Grid,
         sensors: Vec<SensorSpec>,
         targets: Vec<TargetModel>,
     ) -> Result<LifoDbf, BuildError> {
+        LifoDbf::with_filter(own, grid, sensors, targets, &())
+    }
+}
+
+impl<F: BayesFilter> LifoDbf<F> {
+    /// [`LifoDbf::new`] on the Bayes filter `F`, built per target with
+    /// `params`.
+    pub fn with_filter(
+        own: AgentId,
+        grid: Grid,
+        sensors: Vec<SensorSpec>,
+        targets: Vec<TargetModel>,
+        params: &F::Params,
+    ) -> Result<LifoDbf<F>, BuildError> {
         let n = sensors.len();
         if n == 0 {
             return Err(BuildError::NoAgents);
@@ -103,7 +122,9 @@ impl LifoDbf {
             .iter()
             .enumerate()
             .map(|(target, m)| {
-                Track::new(&grid, m).map_err(|source| BuildError::Target { target, source })
+                // `targets.len()` fits a target id: checked above.
+                Track::new(&grid, m, target as TargetId, params)
+                    .map_err(|source| BuildError::Target { target, source })
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(LifoDbf {
@@ -130,7 +151,7 @@ impl LifoDbf {
             .map_err(|source| BuildError::Prior { target, source })?;
         let track =
             self.tracks.get_mut(usize::from(target)).ok_or(BuildError::NoSuchTarget(target))?;
-        track.set_prior(prior);
+        track.set_prior(&self.grid, &prior);
         Ok(())
     }
 
@@ -179,7 +200,7 @@ impl LifoDbf {
         self.last_step = k;
         let fresh = self.take_fresh();
         outcome.fresh_pairs = fresh.len();
-        self.fuse_static(&fresh, &mut outcome.diverged);
+        self.fuse_static(k, &fresh, &mut outcome.diverged);
         if self.tracks.iter().any(Track::is_moving) {
             self.fuse_moving(k, fresh, &mut outcome.diverged);
         }
@@ -206,12 +227,13 @@ impl LifoDbf {
         fresh
     }
 
-    /// Section 3.3.2: multiply by the fresh pairs' likelihoods.
-    fn fuse_static(&mut self, fresh: &[Fusable], diverged: &mut [bool]) {
+    /// Section 3.3.2: multiply by the fresh pairs' likelihoods (fused at
+    /// step `k`).
+    fn fuse_static(&mut self, k: Step, fresh: &[Fusable], diverged: &mut [bool]) {
         for (t, track) in self.tracks.iter_mut().enumerate() {
-            if let Track::Static { pdf } = track {
+            if let Track::Static { filter, belief } = track {
                 let obs = observations(fresh, t as TargetId, &self.sensors);
-                diverged[t] |= update(pdf, &self.grid, &obs).is_err();
+                diverged[t] |= filter.update(belief, &self.grid, k, &obs).is_err();
             }
         }
     }
@@ -234,20 +256,21 @@ impl LifoDbf {
                 || u64::from(self.history.stored_time()) + n < u64::from(k))
         {
             let pairs = self.history.pop_next();
+            let time = self.history.stored_time();
             for (t, track) in self.tracks.iter_mut().enumerate() {
-                if let Track::Moving { predictor, stored, .. } = track {
+                if let Track::Moving { filter, stored, .. } = track {
                     let obs = observations(&pairs, t as TargetId, &self.sensors);
-                    diverged[t] |= predict_update(predictor, stored, &self.grid, &obs);
+                    diverged[t] |= predict_update(filter, stored, &self.grid, time, &obs);
                 }
             }
         }
         let from = self.history.stored_time() + 1;
         for (t, track) in self.tracks.iter_mut().enumerate() {
-            if let Track::Moving { predictor, stored, estimate } = track {
+            if let Track::Moving { filter, stored, estimate } = track {
                 let mut tmp = stored.clone();
                 for time in from..=k {
                     let obs = observations(self.history.at(time), t as TargetId, &self.sensors);
-                    diverged[t] |= predict_update(predictor, &mut tmp, &self.grid, &obs);
+                    diverged[t] |= predict_update(filter, &mut tmp, &self.grid, time, &obs);
                 }
                 *estimate = tmp;
             }
@@ -262,6 +285,12 @@ impl LifoDbf {
     /// All estimates, in target order.
     pub fn posteriors(&self) -> impl Iterator<Item = &Pdf> {
         self.tracks.iter().map(Track::posterior)
+    }
+
+    /// The belief behind [`posterior`](Self::posterior): the PDF itself for
+    /// the grid filter, the particle set for the particle filter.
+    pub fn belief(&self, target: TargetId) -> Option<&F::Belief> {
+        self.tracks.get(usize::from(target)).map(Track::belief)
     }
 
     /// The CB to send at the end of the step.

@@ -4,30 +4,35 @@
 
 use protocol::orchestrator_to_agent::TargetModel;
 use protocol::sensor::SensorSpec;
-use protocol::TargetId;
+use protocol::{Step, TargetId};
 
 use super::intake::Fusable;
-use crate::filter::{update, Grid, Observation, Pdf, PredictError, Predictor};
+use crate::filter::{BayesFilter, Grid, Observation, Pdf, PredictError};
 
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) enum Track {
-    /// Section 3.3.2: prediction is the identity, so one PDF that absorbs
-    /// every newly arrived pair is enough.
-    Static { pdf: Pdf },
-    /// Algorithm 3: `stored` is the PDF of the history's stored time, with
-    /// every robot's pairs up to that time; `estimate` is `stored` carried
-    /// forward to the current step with the pairs held since.
-    Moving { predictor: Predictor, stored: Pdf, estimate: Pdf },
+pub(crate) enum Track<F: BayesFilter> {
+    /// Section 3.3.2: prediction is the identity, so one belief that
+    /// absorbs every newly arrived pair is enough.
+    Static { filter: F, belief: F::Belief },
+    /// Algorithm 3: `stored` is the belief of the history's stored time,
+    /// with every robot's pairs up to that time; `estimate` is `stored`
+    /// carried forward to the current step with the pairs held since.
+    Moving { filter: F, stored: F::Belief, estimate: F::Belief },
 }
 
-impl Track {
-    pub(crate) fn new(grid: &Grid, model: &TargetModel) -> Result<Track, PredictError> {
-        let predictor = Predictor::new(grid, model)?;
-        let prior = Pdf::uniform(grid);
-        Ok(if predictor.is_identity() {
-            Track::Static { pdf: prior }
+impl<F: BayesFilter> Track<F> {
+    pub(crate) fn new(
+        grid: &Grid,
+        model: &TargetModel,
+        target: TargetId,
+        params: &F::Params,
+    ) -> Result<Track<F>, PredictError> {
+        let filter = F::new(grid, model, target, params)?;
+        let prior = filter.prior(grid, &Pdf::uniform(grid));
+        Ok(if filter.is_static() {
+            Track::Static { filter, belief: prior }
         } else {
-            Track::Moving { predictor, stored: prior.clone(), estimate: prior }
+            Track::Moving { filter, stored: prior.clone(), estimate: prior }
         })
     }
 
@@ -35,21 +40,26 @@ impl Track {
         matches!(self, Track::Moving { .. })
     }
 
-    pub(crate) fn set_prior(&mut self, prior: Pdf) {
+    pub(crate) fn set_prior(&mut self, grid: &Grid, prior: &Pdf) {
         match self {
-            Track::Static { pdf } => *pdf = prior,
-            Track::Moving { stored, estimate, .. } => {
-                *stored = prior.clone();
-                *estimate = prior;
+            Track::Static { filter, belief } => *belief = filter.prior(grid, prior),
+            Track::Moving { filter, stored, estimate } => {
+                *stored = filter.prior(grid, prior);
+                *estimate = stored.clone();
             }
         }
     }
 
-    pub(crate) fn posterior(&self) -> &Pdf {
+    /// The belief after the last step.
+    pub(crate) fn belief(&self) -> &F::Belief {
         match self {
-            Track::Static { pdf } => pdf,
+            Track::Static { belief, .. } => belief,
             Track::Moving { estimate, .. } => estimate,
         }
+    }
+
+    pub(crate) fn posterior(&self) -> &Pdf {
+        F::pdf(self.belief())
     }
 }
 
@@ -65,16 +75,17 @@ pub(crate) fn observations<'a, 'p>(
         .collect()
 }
 
-/// Predicts `pdf` one step, then updates it with `obs`. Returns whether
-/// either stage diverged; a diverged stage leaves the PDF as it was, so
-/// the result is always a valid PDF.
-pub(crate) fn predict_update(
-    predictor: &Predictor,
-    pdf: &mut Pdf,
+/// Predicts `belief` to `time`, then updates it with `obs`. Returns
+/// whether either stage diverged; a diverged stage leaves the belief as it
+/// was, so the result is always a valid belief.
+pub(crate) fn predict_update<F: BayesFilter>(
+    filter: &F,
+    belief: &mut F::Belief,
     grid: &Grid,
+    time: Step,
     obs: &[Observation<'_>],
 ) -> bool {
-    let predicted = predictor.predict(pdf).is_ok();
-    let updated = update(pdf, grid, obs).is_ok();
+    let predicted = filter.predict(belief, grid, time).is_ok();
+    let updated = filter.update(belief, grid, time, obs).is_ok();
     !(predicted && updated)
 }

@@ -231,10 +231,10 @@ fn estimation(
     };
     let fifo = match raw.and_then(|r| r.fifo.as_ref()) {
         None => FifoOptions::default(),
-        Some(_) if !estimators.contains(&EstimatorKind::Fifo) => {
-            return Err(key
-                .field("fifo")
-                .problem("sets FIFO options, but `estimators` does not list \"fifo\""))
+        Some(_) if !estimators.iter().any(EstimatorKind::is_fifo) => {
+            return Err(key.field("fifo").problem(
+                "sets FIFO options, but `estimators` does not list \"fifo\" or \"fifo-pf\"",
+            ))
         }
         Some(f) => FifoOptions {
             trimming: f.trimming.unwrap_or(FifoOptions::default().trimming),

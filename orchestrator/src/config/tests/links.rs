@@ -353,6 +353,11 @@ fn fifo_options() {
     assert_eq!(d.fifo, FifoOptions { trimming: true, window: Some(5) });
     assert_eq!(ok(BASE).record_json()["fifo"], json!({"trimming": true, "window": null}));
     refused(&est("fifo = { trimming = true }"), "estimation.fifo", "does not list \"fifo\"");
+    // The particle-filter kinds by name; FIFO-PF takes the FIFO options too.
+    let pf = ok(&est("estimators = [\"lifo\", \"lifo-pf\", \"fifo-pf\"]\nfifo = { window = 7 }"));
+    assert_eq!(pf.estimators, vec![EstimatorKind::Lifo, EstimatorKind::LifoPf, EstimatorKind::FifoPf]);
+    assert_eq!(pf.fifo, FifoOptions { trimming: true, window: Some(7) });
+    refused(&est("estimators = [\"lifo-pf\"]\nfifo = { window = 7 }"), "estimation.fifo", "\"fifo-pf\"");
     refused(
         &est("estimators = [\"fifo\"]\nfifo = { window = 0 }"),
         "estimation.fifo.window",
