@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         }
         Command::Check(args) => cli::check::main(&args),
         Command::Ctl(args) => cli::ctl::main(&args),
+        Command::Report(args) => cli::report::main(&args),
         Command::Clean(args) => {
             agent::process::init_tracing();
             cli::clean::main(&args)

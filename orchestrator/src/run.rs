@@ -52,6 +52,8 @@ pub enum RunError {
     Program(std::io::Error),
     #[error("the clock thread failed: {0}")]
     Thread(String),
+    #[error("no agent got to step 1; their logs are in {0}")]
+    NoAgents(PathBuf),
 }
 
 /// A swarm id that no other run on this machine will have: it names every
@@ -227,6 +229,9 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     drop(life_tx);
     let _ = reaped_tx.send(());
     let (steps_completed, table, agents_lost, stopped_early) = joined.await?;
+    if steps_completed == 0 && !stopped_early {
+        return Err(RunError::NoAgents(log_dir));
+    }
     Ok(RunOutcome { dir, swarm, steps_completed, table, agents_lost, stopped_early })
 }
 

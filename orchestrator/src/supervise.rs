@@ -36,9 +36,12 @@ pub enum SupervisorRequest {
     Restart { agent: AgentId, spec: Vec<u8> },
 }
 
-/// How agents are started: the `agent` binary beside `swarm`, or, when it
-/// is not there (e.g. after `cargo run --bin swarm`), `swarm` itself in agent
-/// mode - still one process per robot, named `agent` in `ps`.
+/// How agents are started: the `agent` binary beside `swarm`, or `swarm`
+/// itself in agent mode (`swarm agent`, named `agent` in `ps`) - still one
+/// process per robot. The sibling is used only when it is at least as new
+/// as `swarm`: after `cargo run --bin swarm` it may be missing, and after a
+/// partial rebuild it may be stale, speaking an older protocol; `swarm`
+/// itself always carries the agent code it was built with.
 #[derive(Debug, Clone)]
 pub struct AgentProgram {
     pub path: PathBuf,
@@ -52,10 +55,11 @@ impl AgentProgram {
         }
         let me = std::env::current_exe()?;
         let sibling = me.with_file_name("agent");
-        if sibling.is_file() {
-            return Ok(Self { path: sibling, args: vec![] });
+        let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+        match (modified(&sibling), modified(&me)) {
+            (Some(agent), Some(swarm)) if agent >= swarm => Ok(Self { path: sibling, args: vec![] }),
+            _ => Ok(Self { path: me, args: vec!["agent".into()] }),
         }
-        Ok(Self { path: me, args: vec!["agent".into()] })
     }
 }
 

@@ -77,3 +77,20 @@ fn swarm_clean_removes_what_a_killed_run_left() {
     let estimates = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
     assert!(estimates.lines().count() > 3 * 7);
 }
+
+/// Agents that cannot start (here: a program that exits at once) make the
+/// run fail loudly instead of recording an empty success.
+#[test]
+fn a_swarm_whose_agents_never_start_fails() {
+    let out = out_dir("no_agents");
+    let cfg = config("ring6-static-hetero.toml");
+    let output = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .env("SWARM_AGENT_BIN", "/bin/false")
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("no agent got to step 1"), "{stderr}");
+    let exits = events(&out).into_iter().filter(|e| e["event"] == "agent_exit" && e["code"] == 1).count();
+    assert_eq!(exits, 6, "every failed start is recorded with its exit code");
+}

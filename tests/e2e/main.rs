@@ -11,4 +11,6 @@ mod fifo;
 mod lifo_product;
 mod likelihood;
 mod record;
+mod report;
 mod scheduled;
+mod trials;

@@ -4,6 +4,7 @@
 pub mod check;
 pub mod clean;
 pub mod ctl;
+pub mod report;
 pub mod run;
 
 use clap::{Parser, Subcommand};
@@ -23,6 +24,7 @@ pub enum Command {
     Check(check::Args),
     Clean(clean::Args),
     Ctl(ctl::Args),
+    Report(report::Args),
     /// Run as one agent (used by `swarm run` when no `agent` binary sits
     /// beside `swarm`); reads its spec from stdin.
     #[command(hide = true)]

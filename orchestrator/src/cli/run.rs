@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use orchestrator::run::{default_out, run, RunOptions};
+use orchestrator::scenario::Scenario;
+use orchestrator::trials::{self, TrialsOptions};
 
 /// Run a scenario: one agent process per robot, a progress bar, the record
 /// in `--out`, and a table of how each agent did at the end.
@@ -24,6 +26,11 @@ pub struct Args {
     /// Pace the clock to at most this many steps per second.
     #[arg(long)]
     pub rate: Option<f64>,
+    /// Run this many independent trials one after another, each with the
+    /// robots and targets placed at random from (seed, trial), into
+    /// OUT/trial-000/ ...; then write OUT/aggregate.csv and aggregate.json.
+    #[arg(long, value_name = "N")]
+    pub trials: Option<u32>,
 }
 
 pub fn main(args: &Args) -> Result<()> {
@@ -39,6 +46,9 @@ pub fn main(args: &Args) -> Result<()> {
         .enable_all()
         .build()
         .context("starting the async runtime")?;
+    if let Some(trials) = args.trials {
+        return main_trials(scenario, out, trials, args.rate, &runtime);
+    }
     let n = scenario.n_robots();
     eprintln!("swarm: running {} with {n} agents into {}", scenario.name, out.display());
     let outcome = runtime.block_on(run(
@@ -52,6 +62,33 @@ pub fn main(args: &Args) -> Result<()> {
         outcome.agents_lost,
         if outcome.stopped_early { ", stopped early" } else { "" },
         outcome.dir.display()
+    );
+    Ok(())
+}
+
+/// `--trials N`: every trial's scenario is drawn first (so a scenario that
+/// cannot be randomised fails before anything starts), then they run.
+fn main_trials(
+    scenario: Scenario,
+    out: PathBuf,
+    trials: u32,
+    rate: Option<f64>,
+    runtime: &tokio::runtime::Runtime,
+) -> Result<()> {
+    let plan = trials::plan(&scenario, &out, trials).context("cannot set up the trials")?;
+    let opts = TrialsOptions { rate, progress: std::io::stderr().is_terminal() };
+    let n = scenario.n_robots();
+    eprintln!("swarm: {trials} trials of {} with {n} agents into {}", scenario.name, out.display());
+    let outcome = runtime.block_on(trials::run_trials(&scenario, &out, plan, &opts, |t, total| {
+        eprintln!("swarm: trial {}/{total} (seed {}) into {}", t.index + 1, t.scenario.seed, t.dir.display());
+    }))?;
+    println!("{}", outcome.table);
+    println!(
+        "{} trial(s){}; records in {}/trial-*, aggregate in {}",
+        outcome.ran.len(),
+        if outcome.stopped_early { ", stopped early" } else { "" },
+        out.display(),
+        out.join("aggregate.csv").display()
     );
     Ok(())
 }

@@ -110,6 +110,33 @@ impl Motion {
     pub fn max_step_length(&self, steps: Step) -> f64 {
         (1..steps).map(|k| self.position_at(k).dist(self.position_at(k + 1))).fold(0.0, f64::max)
     }
+
+    /// The same path moved by `by`: its shape, speed and headings are kept,
+    /// so a randomised trial changes where things are, not how they move.
+    pub fn translated(&self, by: Vec2) -> Motion {
+        match *self {
+            Motion::Static { at, heading } => Motion::Static { at: add(at, by), heading },
+            Motion::Linear { start, velocity } => {
+                Motion::Linear { start: add(start, by), velocity }
+            }
+            Motion::Circle { center, radius, period, phase } => {
+                Motion::Circle { center: add(center, by), radius, period, phase }
+            }
+            Motion::Sinusoid { start, velocity, amplitude, period, phase } => {
+                Motion::Sinusoid { start: add(start, by), velocity, amplitude, period, phase }
+            }
+        }
+    }
+
+    /// The smallest box `(min, max)` holding the path's positions at steps
+    /// `1..=steps` (the steps a run visits; one step gives a point), so
+    /// that how far a path may be moved within the field is known exactly.
+    pub fn bounds(&self, steps: Step) -> (Vec2, Vec2) {
+        let first = self.position_at(1);
+        (2..=steps).map(|k| self.position_at(k)).fold((first, first), |(lo, hi), p| {
+            (Vec2::new(lo.x.min(p.x), lo.y.min(p.y)), Vec2::new(hi.x.max(p.x), hi.y.max(p.y)))
+        })
+    }
 }
 
 /// An angle in (-pi, pi].
@@ -217,6 +244,42 @@ mod tests {
         assert!(m.pose_at(2).theta.abs() < EPS);
         // At step 1 the velocity is (1, 10 * 2pi/4).
         assert!((m.pose_at(1).theta - (10.0 * TAU / 4.0).atan2(1.0)).abs() < EPS);
+    }
+
+    #[test]
+    fn translated_moves_every_step_by_the_same_offset() {
+        let by = Vec2::new(3.5, -2.0);
+        for m in [
+            Motion::Static { at: Vec2::new(1.0, 2.0), heading: 0.3 },
+            Motion::Linear { start: Vec2::new(10.0, 20.0), velocity: Vec2::new(1.0, -1.0) },
+            Motion::Circle { center: Vec2::new(50.0, 50.0), radius: 10.0, period: 7.0, phase: 1.0 },
+            Motion::Sinusoid {
+                start: Vec2::new(0.0, 50.0),
+                velocity: Vec2::new(1.0, 0.5),
+                amplitude: 4.0,
+                period: 5.0,
+                phase: 0.2,
+            },
+        ] {
+            let moved = m.translated(by);
+            assert_eq!(moved.kind(), m.kind());
+            for k in 0..30 {
+                let (a, b) = (m.pose_at(k), moved.pose_at(k));
+                assert!((b.x - a.x - by.x).abs() < EPS && (b.y - a.y - by.y).abs() < EPS);
+                assert_eq!(a.theta, b.theta, "headings are kept");
+            }
+        }
+    }
+
+    #[test]
+    fn bounds_cover_the_visited_steps() {
+        let m = Motion::Linear { start: Vec2::new(10.0, 20.0), velocity: Vec2::new(1.0, -2.0) };
+        assert_eq!(m.bounds(5), (Vec2::new(10.0, 12.0), Vec2::new(14.0, 20.0)));
+        assert_eq!(m.bounds(1), (Vec2::new(10.0, 20.0), Vec2::new(10.0, 20.0)));
+        let c =
+            Motion::Circle { center: Vec2::new(50.0, 50.0), radius: 10.0, period: 4.0, phase: 0.0 };
+        let (lo, hi) = c.bounds(4);
+        assert!(close(lo, Vec2::new(40.0, 40.0)) && close(hi, Vec2::new(60.0, 60.0)));
     }
 
     #[test]

@@ -1,0 +1,154 @@
+//! `swarm report` on a real run: every figure and the summary exist, every
+//! SVG is well-formed XML with its title, both axis texts and one legend
+//! entry per series, and summary.md agrees with summary.json.
+
+use std::path::Path;
+
+use crate::common::*;
+
+const AGENTS: usize = 6;
+const ESTIMATORS: [&str; 2] = ["fifo", "lifo"];
+
+/// Every `<text>` of an SVG, parsed as XML (so a malformed file fails).
+fn texts(path: &Path) -> Vec<String> {
+    let svg = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg", "{}", path.display());
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| n.text().unwrap_or_default().trim().to_owned())
+        .collect()
+}
+
+/// Checks `file` has a text starting with `title`, the two axis texts, and
+/// exactly `legend` among its texts, each once.
+fn check_svg(dir: &Path, file: &str, title: &str, axes: [&str; 2], legend: &[String]) -> Vec<String> {
+    let path = dir.join(file);
+    let t = texts(&path);
+    assert!(t.iter().any(|s| s.starts_with(title)), "{file}: no title {title:?} in {t:?}");
+    for axis in axes {
+        assert!(t.iter().any(|s| s == axis), "{file}: no axis text {axis:?} in {t:?}");
+    }
+    for entry in legend {
+        assert_eq!(t.iter().filter(|s| *s == entry).count(), 1, "{file}: legend entry {entry:?} in {t:?}");
+    }
+    t
+}
+
+#[test]
+fn report_draws_every_figure_of_a_two_estimator_run() {
+    let out = out_dir("report-switching6");
+    run("switching6-static.toml", &out, &["--steps", "20"]);
+    let started = std::time::Instant::now();
+    let output = swarm(&["report", out.to_str().unwrap()]).output().expect("swarm starts");
+    let took = started.elapsed();
+    assert!(
+        output.status.success(),
+        "swarm report failed: {}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    eprintln!("swarm report took {:.3} s", took.as_secs_f64());
+    let dir = out.join("report");
+
+    // Legends: one entry per series. Error and entropy: every agent's
+    // estimator and CF; bytes: one per estimator; CB: max and mean per
+    // estimator and the bound.
+    let per_agent: Vec<String> =
+        ESTIMATORS.iter().flat_map(|e| (0..AGENTS).map(move |a| format!("{e} {a}"))).chain(["CF".to_owned()]).collect();
+    assert_eq!(per_agent.len(), AGENTS * ESTIMATORS.len() + 1);
+    for (file, title, y) in
+        [("error.svg", "MAP estimate error", "MAP error [m]"), ("entropy.svg", "Entropy of each PDF", "entropy [nats]")]
+    {
+        let t = check_svg(&dir, file, title, ["step", y], &per_agent);
+        let legend_like =
+            t.iter().filter(|s| *s == "CF" || ESTIMATORS.iter().any(|e| s.starts_with(&format!("{e} ")))).count();
+        assert_eq!(legend_like, per_agent.len(), "{file}: {t:?}");
+    }
+    let estimators: Vec<String> = ESTIMATORS.iter().map(|e| e.to_string()).collect();
+    check_svg(&dir, "bytes.svg", "Bytes sent per link per step", ["step", "bytes per link [B]"], &estimators);
+
+    let summary = json(&out.join("summary.json"));
+    let t_u = summary["topology"]["interval_bound_t_u"].as_u64().expect("switching fig3.12 has a T_u");
+    let bound = 2 * AGENTS as u64 * (AGENTS as u64 - 1) * t_u;
+    let mut cb: Vec<String> = ESTIMATORS.iter().flat_map(|e| [format!("{e} max"), format!("{e} mean")]).collect();
+    cb.push(format!("2N(N-1)T_u = {bound}"));
+    check_svg(&dir, "cb_size.svg", "Communication buffer size", ["step", "CB size [pairs]"], &cb);
+
+    // The raster labels every directed link that was ever up.
+    let topology = Csv::read(&out.join("topology.csv"));
+    let links: std::collections::BTreeSet<String> =
+        topology.records().iter().map(|r| format!("{}->{}", r["from"], r["to"])).collect();
+    let links: Vec<String> = links.into_iter().collect();
+    check_svg(&dir, "topology.svg", "Links up at each step", ["step", "directed link (from->to)"], &links);
+
+    // PDFs: by default every step with a PDF of agent 0. With --steps 20
+    // the scenario's pdf_steps [1, 10, 25, 50] leave 1 and 10.
+    for k in [1, 10] {
+        let t = check_svg(
+            &dir,
+            &format!("pdf_a0_k{k}.svg"),
+            &format!("Agent 0's PDF at step {k}"),
+            ["x [m]", "y [m]"],
+            &[],
+        );
+        for panel in ESTIMATORS.iter().map(|e| format!("{e}, agent 0 (max ")).chain(["CF (max ".to_owned()]) {
+            assert!(t.iter().any(|s| s.starts_with(&panel)), "pdf_a0_k{k}.svg: no panel {panel:?}");
+        }
+        assert!(t.iter().any(|s| s == "truth"), "pdf_a0_k{k}.svg: no truth in the legend");
+    }
+    assert!(!dir.join("pdf_a0_k25.svg").exists());
+
+    // summary.md: a row per estimator, agreeing with summary.json.
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    for est in ESTIMATORS.iter().chain(&["cf"]) {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {est} |")))
+            .unwrap_or_else(|| panic!("summary.md has no row for {est}:\n{md}"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let s = &summary["estimators"][est];
+        let close = |cell: &str, want: f64, tol: f64| {
+            let got: f64 = cell.parse().unwrap_or_else(|_| panic!("{est}: `{cell}` in {row}"));
+            assert!((got - want).abs() <= tol, "{est}: {got} vs summary.json {want} in {row}");
+        };
+        close(cells[2], s["final_mean_error"].as_f64().unwrap(), 5e-4);
+        close(cells[4], s["final_mean_entropy"].as_f64().unwrap(), 5e-4);
+        if *est != "cf" {
+            close(cells[6], s["mean_bytes_per_link_per_step"].as_f64().unwrap(), 0.05);
+            close(cells[7], s["peak_cb_pairs"].as_f64().unwrap(), 0.0);
+        }
+    }
+    for fact in
+        ["switching6-static", "| steps | 20 completed of 20 |", "| agents lost | none |", &format!("| T_u | {t_u} ")]
+    {
+        assert!(md.contains(fact), "summary.md lacks {fact:?}:\n{md}");
+    }
+}
+
+#[test]
+fn report_refuses_a_step_without_pdfs_and_a_folder_without_a_record() {
+    let out = out_dir("report-refusals");
+    std::fs::create_dir_all(&out).unwrap();
+    let output = swarm(&["report", out.to_str().unwrap()]).output().unwrap();
+    assert!(!output.status.success());
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("not a run record"), "{err}");
+
+    run("switching6-static.toml", &out.join("trial-000"), &["--steps", "3"]);
+    let output = swarm(&["report", out.to_str().unwrap(), "--steps", "2"]).output().unwrap();
+    assert!(!output.status.success());
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("no PDF of agent 0 at step 2"), "{err}");
+
+    // Two trials: averaged, PDFs of the first, for the agent asked for.
+    run("switching6-static.toml", &out.join("trial-001"), &["--steps", "3", "--seed", "2"]);
+    let output = swarm(&["report", out.to_str().unwrap(), "--agent", "3", "--steps", "1"]).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let dir = out.join("report");
+    assert!(dir.join("pdf_a3_k1.svg").exists());
+    let t = texts(&dir.join("error.svg"));
+    assert!(t.iter().any(|s| s.contains("mean of 2 trials")), "{t:?}");
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(md.contains("| trials | 2 (seeds 1, 2) |"), "{md}");
+}
