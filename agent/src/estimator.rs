@@ -32,6 +32,10 @@ pub trait Estimator {
 pub enum EstimatorError {
     #[error(transparent)]
     Build(#[from] BuildError),
+    /// CbDF exchanges PDFs in rounds and is run by the runtime itself
+    /// ([`crate::consensus`]), not through this trait.
+    #[error("{0:?} is not a buffer estimator")]
+    NotABuffer(EstimatorKind),
 }
 
 /// The random streams of the particle-filter estimators, mixed with the run
@@ -51,6 +55,7 @@ const FIFO_PF_STREAM: u64 = 0xA54F_F53A_5F1D_36F1;
 pub fn build(kind: EstimatorKind, spec: &AgentSpec, grid: &Grid) -> Result<Box<dyn Estimator>, EstimatorError> {
     let particles = |stream| ParticleParams::new(DEFAULT_PARTICLES, spec.seed, spec.agent, stream);
     Ok(match kind {
+        EstimatorKind::Cbdf => return Err(EstimatorError::NotABuffer(kind)),
         EstimatorKind::Lifo => Box::new(Lifo { dbf: lifo::<GridFilter>(spec, grid, &())?, kind }),
         EstimatorKind::Fifo => Box::new(Fifo { dbf: fifo::<GridFilter>(spec, grid, &())?, kind }),
         EstimatorKind::LifoPf => {
@@ -200,6 +205,7 @@ mod tests {
             clock: ClockMode::Lockstep,
             first_step,
             previous_last_step: 0,
+            cbdf_rounds: 10,
             limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
         }
     }
@@ -238,7 +244,8 @@ mod tests {
     fn every_kind_builds_and_speaks_its_own_payload() {
         let s = spec(0, FifoOptions::default(), 1);
         let grid = Grid::new(s.grid).expect("valid grid");
-        for kind in EstimatorKind::ALL {
+        assert!(matches!(build(EstimatorKind::Cbdf, &s, &grid), Err(EstimatorError::NotABuffer(_))));
+        for kind in EstimatorKind::ALL.into_iter().filter(|&k| k != EstimatorKind::Cbdf) {
             let mut peer = build(kind, &spec(1, FifoOptions::default(), 1), &grid).expect("builds");
             let mut est = build(kind, &s, &grid).expect("builds");
             assert_eq!(est.kind(), kind);

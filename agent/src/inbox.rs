@@ -2,7 +2,7 @@
 //! gated by the link set here, so the filters only ever see messages that a
 //! real network with that topology would have delivered (DBF.md section 1).
 
-use protocol::agent_to_agent::AgentMessage;
+use protocol::agent_to_agent::{AgentMessage, Payload};
 use protocol::agent_to_orchestrator::Inbox;
 use protocol::orchestrator_to_agent::{ClockMode, Tick};
 use protocol::validate::{check_agent_message, Context, Invalid};
@@ -54,8 +54,15 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
             }
             continue;
         }
+        // This step's consensus rounds (from a peer that started them
+        // first) are held for the rounds; a round of an earlier step came
+        // after its rounds were over.
         if message.header.step == tick.header.step {
             held.push(arrival);
+            continue;
+        }
+        if message.payloads.iter().any(|p| matches!(p, Payload::Cbdf { .. })) {
+            stats.wrong_step += 1;
             continue;
         }
         let on_time = match clock {
@@ -87,7 +94,7 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::agent_to_agent::{Pair, Payload};
+    use protocol::agent_to_agent::Pair;
     use protocol::{encode, Header, Pose, SwarmId};
 
     const SWARM: SwarmId = SwarmId(7);
@@ -103,6 +110,7 @@ mod tests {
             truth: vec![],
             links_in,
             links_out: vec![],
+            links_in_now: vec![],
             want_pdf: false,
         }
     }

@@ -6,11 +6,13 @@
 //! link set is enforced; `runtime` is the step loop; `transport` moves bytes.
 
 pub mod belief;
+pub mod consensus;
 pub mod dbf;
 pub mod estimator;
 pub mod filter;
 pub mod inbox;
 pub mod process;
+pub mod rounds;
 pub mod runtime;
 pub mod sensor;
 pub mod transport;

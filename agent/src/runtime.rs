@@ -5,13 +5,15 @@ use std::time::Duration;
 
 use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading};
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
-use protocol::orchestrator_to_agent::{AgentSpec, Command, Tick};
+use protocol::orchestrator_to_agent::{AgentSpec, Command, EstimatorKind, Tick};
 use protocol::validate::{check_command, Context};
 use protocol::{decode, encode, Header};
 use rand::rngs::StdRng;
 use tracing::{debug, info, info_span, warn};
 
 use crate::belief;
+use crate::consensus::Cbdf;
+use crate::rounds;
 use crate::estimator::{self, Estimator};
 use crate::filter::grid::Grid;
 use crate::inbox;
@@ -38,6 +40,8 @@ pub struct Agent {
     ctx: Context,
     rng: StdRng,
     estimators: Vec<Box<dyn Estimator>>,
+    /// CbDF, when the scenario runs it: it talks in rounds, not buffers.
+    consensus: Option<Cbdf>,
     /// Messages that arrived early, for the next step.
     held: Vec<crate::transport::Arrival>,
 }
@@ -57,6 +61,8 @@ pub enum AgentError {
     Estimator(#[from] crate::estimator::EstimatorError),
     #[error("agent id {agent} in a swarm of {n}")]
     Id { agent: u16, n: usize },
+    #[error("consensus: {0}")]
+    Consensus(#[from] crate::consensus::CbdfError),
 }
 
 /// Why a step could not be taken; the agent skips it and says so.
@@ -64,6 +70,8 @@ pub enum AgentError {
 pub enum StepFailure {
     #[error(transparent)]
     Filter(#[from] crate::dbf::StepError),
+    #[error(transparent)]
+    Transport(#[from] TransportError),
 }
 
 impl Agent {
@@ -83,9 +91,12 @@ impl Agent {
         let estimators = spec
             .estimators
             .iter()
+            .filter(|&&k| k != EstimatorKind::Cbdf)
             .map(|&k| estimator::build(k, &spec, &grid))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new() })
+        let consensus =
+            if spec.estimators.contains(&EstimatorKind::Cbdf) { Some(Cbdf::new(&spec, &grid)?) } else { None };
+        Ok(Self { spec, grid, ctx, rng, estimators, consensus, held: Vec::new() })
     }
 
     pub fn context(&self) -> &Context {
@@ -97,7 +108,14 @@ impl Agent {
     }
 
     /// One step: `arrivals` is everything that came in since the last one.
-    pub fn step(&mut self, tick: &Tick, mut arrivals: Vec<crate::transport::Arrival>) -> Result<StepOutput, StepFailure> {
+    /// One step: `arrivals` is everything that came in since the last one;
+    /// `transport` carries the consensus rounds, if CbDF runs.
+    pub fn step(
+        &mut self,
+        tick: &Tick,
+        mut arrivals: Vec<crate::transport::Arrival>,
+        transport: &mut dyn Transport,
+    ) -> Result<StepOutput, StepFailure> {
         let k = tick.header.step;
         let mut stats = Inbox::default();
         arrivals.splice(0..0, std::mem::take(&mut self.held));
@@ -148,6 +166,21 @@ impl Agent {
                 });
             }
             payloads.push(payload);
+        }
+        if let Some(cbdf) = self.consensus.as_mut() {
+            let diverged = cbdf.local_update(&own);
+            let header = Header { swarm: self.spec.swarm, sender: self.spec.agent, step: k };
+            let x = rounds::exchange(cbdf, tick, header, &self.ctx, transport, &mut self.held, &mut stats)?;
+            for (t, &truth) in tick.truth.iter().enumerate() {
+                let (Ok(target), Some(pdf)) = (u16::try_from(t), cbdf.posterior(t)) else { continue };
+                let diverged = diverged.get(t).copied().unwrap_or(false);
+                estimates.push(Estimate {
+                    cb_bytes: saturate(x.payload_bytes),
+                    sent_bytes: saturate(x.sent_bytes),
+                    recv_bytes: saturate(x.recv_bytes),
+                    ..belief::estimate(EstimatorKind::Cbdf, target, pdf, &self.grid, Some(truth), diverged, tick.want_pdf)
+                });
+            }
         }
         if estimates.iter().any(|e| e.diverged) {
             warn!(step = k, "a filter found no cell consistent with its evidence and kept its PDF");
@@ -211,7 +244,7 @@ pub fn run(spec: AgentSpec, transport: &mut dyn Transport) -> Result<Exit, RunEr
                 last_step = tick.header.step;
                 let _step = info_span!("step", k = tick.header.step).entered();
                 let arrivals = transport.drain_peers();
-                let out = match agent.step(&tick, arrivals) {
+                let out = match agent.step(&tick, arrivals, transport) {
                     Ok(out) => out,
                     Err(e) => {
                         warn!(step = tick.header.step, "step skipped: {e}");

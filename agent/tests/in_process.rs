@@ -28,6 +28,7 @@ fn spec(agent: u16) -> AgentSpec {
         clock: ClockMode::Lockstep,
         first_step: 1,
         previous_last_step: 0,
+        cbdf_rounds: 10,
         limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
     }
 }
@@ -44,6 +45,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         truth: vec![Vec2::new(11.0, 12.0)],
         links_in: if k == 1 { vec![] } else { neighbours(i) },
         links_out: neighbours(i),
+        links_in_now: neighbours(i),
         want_pdf: false,
     }))
 }

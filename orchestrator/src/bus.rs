@@ -37,7 +37,7 @@ impl Bus {
             iox::bytes_service(&node, &service::agent_buffer(swarm, id), n, n.saturating_sub(1), limits)?;
             agents.push(AgentPorts {
                 commands: iox::publisher(&node, &service::agent_command(swarm, id), n, 1, limits)?,
-                wake: iox::notifier(&node, &service::agent_wake(swarm, id), n, 1)?,
+                wake: iox::notifier(&node, &service::agent_wake(swarm, id), n, n)?,
                 reports: iox::subscriber(&node, &service::agent_report(swarm, id), n, 1, limits)?,
             });
         }

@@ -96,6 +96,8 @@ pub struct Scenario {
     /// Options of the FIFO estimator (the defaults unless `fifo` is listed
     /// and `[estimation] fifo` sets them).
     pub fifo: FifoOptions,
+    /// CbDF rounds per step.
+    pub cbdf_rounds: u32,
     /// At least one; ids are indices.
     pub robots: Vec<RobotSpec>,
     /// At least one; ids are indices.
@@ -168,6 +170,7 @@ impl Scenario {
             // A restarted agent's spec sets its own first step.
             first_step: 1,
             previous_last_step: 0,
+            cbdf_rounds: self.cbdf_rounds,
             limits,
         }
     }
@@ -218,6 +221,7 @@ impl Scenario {
             "grid": grid_json(&self.grid),
             "estimators": estimators,
             "fifo": { "trimming": self.fifo.trimming, "window": self.fifo.window },
+            "cbdf": { "rounds": self.cbdf_rounds },
             "prior": self.prior,
             "network": self.network,
             "actions": actions,

@@ -67,8 +67,6 @@ impl AgentProgram {
 pub enum SpawnError {
     #[error("cannot start agent {agent} ({program}): {source}")]
     Start { agent: AgentId, program: String, source: std::io::Error },
-    #[error("cannot hand agent {agent} its spec: {source}")]
-    Spec { agent: AgentId, source: std::io::Error },
     #[error("cannot create the log {path}: {source}")]
     Log { path: PathBuf, source: std::io::Error },
 }
@@ -112,7 +110,11 @@ impl Supervisor {
         })?;
         let pid = child.id().unwrap_or(0);
         if let Some(mut stdin) = child.stdin.take() {
-            stdin.write_all(&spec).await.map_err(|source| SpawnError::Spec { agent, source })?;
+            // An agent that dies before reading its spec is an agent that
+            // failed to start: its exit is recorded like any other.
+            if let Err(e) = stdin.write_all(&spec).await {
+                tracing::warn!(agent, "cannot hand the agent its spec: {e}");
+            }
             // Dropping stdin closes it: the agent reads to EOF.
         }
         let (kill, killed) = oneshot::channel::<()>();

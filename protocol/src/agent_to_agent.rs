@@ -67,6 +67,9 @@ pub enum Payload {
     LifoPf(Vec<Pair>),
     /// FIFO-PF: the same buffer and track list as [`Payload::Fifo`].
     FifoPf { pairs: Vec<Pair>, track_list: Vec<TrackRow> },
+    /// CbDF: the sender's PDF of every target (row-major `(ny, nx)`), in
+    /// round `round` (1-based) of the consensus of `header.step`.
+    Cbdf { round: u32, pdfs: Vec<Vec<f64>> },
 }
 
 impl Payload {
@@ -76,6 +79,7 @@ impl Payload {
             Payload::Fifo { .. } => EstimatorKind::Fifo,
             Payload::LifoPf(_) => EstimatorKind::LifoPf,
             Payload::FifoPf { .. } => EstimatorKind::FifoPf,
+            Payload::Cbdf { .. } => EstimatorKind::Cbdf,
         }
     }
 
@@ -85,6 +89,7 @@ impl Payload {
             | Payload::Fifo { pairs, .. }
             | Payload::LifoPf(pairs)
             | Payload::FifoPf { pairs, .. } => pairs,
+            Payload::Cbdf { .. } => &[],
         }
     }
 
@@ -94,7 +99,7 @@ impl Payload {
             Payload::Fifo { track_list, .. } | Payload::FifoPf { track_list, .. } => {
                 Some(track_list)
             }
-            Payload::Lifo(_) | Payload::LifoPf(_) => None,
+            Payload::Lifo(_) | Payload::LifoPf(_) | Payload::Cbdf { .. } => None,
         }
     }
 }

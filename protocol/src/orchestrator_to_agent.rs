@@ -23,11 +23,15 @@ pub enum EstimatorKind {
     /// FIFO's buffers, track lists and fusion schedule with an SIR particle
     /// filter in place of the grid filter.
     FifoPf,
+    /// Consensus on PDFs (DBF.md section 5): each robot fuses only its own
+    /// reading, then averages its PDF with its neighbours' for a number of
+    /// rounds every step.
+    Cbdf,
 }
 
 impl EstimatorKind {
-    pub const ALL: [EstimatorKind; 4] =
-        [EstimatorKind::Lifo, EstimatorKind::Fifo, EstimatorKind::LifoPf, EstimatorKind::FifoPf];
+    pub const ALL: [EstimatorKind; 5] =
+        [EstimatorKind::Lifo, EstimatorKind::Fifo, EstimatorKind::LifoPf, EstimatorKind::FifoPf, EstimatorKind::Cbdf];
 
     /// The name in configs, `estimates.csv` and `pdf/`.
     pub fn name(&self) -> &'static str {
@@ -36,6 +40,7 @@ impl EstimatorKind {
             EstimatorKind::Fifo => "fifo",
             EstimatorKind::LifoPf => "lifo-pf",
             EstimatorKind::FifoPf => "fifo-pf",
+            EstimatorKind::Cbdf => "cbdf",
         }
     }
 
@@ -135,6 +140,8 @@ pub struct AgentSpec {
     /// no incarnation measured anything; FIFO files empty pairs for them so
     /// that the other robots' stored PDFs can move past them.
     pub previous_last_step: Step,
+    /// CbDF: rounds of PDF exchange per step.
+    pub cbdf_rounds: u32,
     pub limits: TransportLimits,
 }
 
@@ -166,6 +173,9 @@ pub struct Tick {
     pub links_in: Vec<AgentId>,
     /// Agents this agent's message of this step will reach.
     pub links_out: Vec<AgentId>,
+    /// Live agents whose links to this agent are up at this step: the
+    /// neighbours a consensus round hears from.
+    pub links_in_now: Vec<AgentId>,
     /// Send the full PDFs back in this step's report (for `pdf/`).
     pub want_pdf: bool,
 }

@@ -41,9 +41,14 @@ pub enum Invalid {
     TrackList { rows: usize, expected: usize },
     #[error("track-list row with a bitmap of the wrong size or a time from the future")]
     TrackRow,
+    #[error("consensus round {0} out of range")]
+    Round(u32),
     #[error("pair of step {pair} in a message of step {message}")]
     PairFromFuture { pair: Step, message: Step },
 }
+
+/// Most consensus rounds a step may have.
+pub const MAX_ROUNDS: u32 = 1000;
 
 /// Checks the header against the service it arrived on.
 pub fn check_header(h: &Header, ctx: &Context, owner: u16) -> Result<(), Invalid> {
@@ -113,6 +118,20 @@ pub fn check_agent_message(m: &AgentMessage, ctx: &Context, owner: u16) -> Resul
                 let bitmap = TrackRow::bitmap_len(ctx.n_agents);
                 if track_list.iter().any(|r| r.has.len() != bitmap || r.time > m.header.step + 1) {
                     return Err(Invalid::TrackRow);
+                }
+            }
+            Payload::Cbdf { round, pdfs } => {
+                if *round == 0 || *round > MAX_ROUNDS {
+                    return Err(Invalid::Round(*round));
+                }
+                if pdfs.len() != ctx.n_targets {
+                    return Err(Invalid::TooMany { what: "PDFs", found: pdfs.len(), max: ctx.n_targets });
+                }
+                for pdf in pdfs {
+                    if pdf.len() != ctx.cells {
+                        return Err(Invalid::PdfSize { found: pdf.len(), expected: ctx.cells });
+                    }
+                    finite("pdf", pdf.iter().all(|p| p.is_finite() && *p >= 0.0))?;
                 }
             }
         }

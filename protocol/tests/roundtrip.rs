@@ -54,6 +54,8 @@ fn payload() -> impl Strategy<Value = Payload> {
         prop::collection::vec(pair(), 0..12).prop_map(Payload::LifoPf),
         (prop::collection::vec(pair(), 0..12), prop::collection::vec(track_row(), 0..12))
             .prop_map(|(pairs, track_list)| Payload::FifoPf { pairs, track_list }),
+        (1u32..20, prop::collection::vec(prop::collection::vec(0.0..1.0f64, 0..9), 0..3))
+            .prop_map(|(round, pdfs)| Payload::Cbdf { round, pdfs }),
     ]
 }
 
@@ -93,7 +95,7 @@ proptest! {
     #[test]
     fn commands_round_trip(h in header(), p in pose(), truth in prop::collection::vec(vec2(), 0..4),
                            links in prop::collection::vec(any::<u16>(), 0..8), want_pdf in any::<bool>()) {
-        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links, want_pdf });
+        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf });
         prop_assert_eq!(decode::<Command>(&encode(&c)), Ok(c));
     }
 

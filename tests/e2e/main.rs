@@ -4,6 +4,7 @@
 mod common;
 
 mod bad_input;
+mod comparison;
 mod control;
 mod determinism;
 mod faults;

@@ -102,6 +102,8 @@ impl Transport for MemoryPorts {
                 inbox.push(Arrival { owner: self.me, bytes: bytes.to_vec() });
             }
         }
+        drop(state);
+        self.hub.inner.1.notify_all();
         Ok(())
     }
 
@@ -109,5 +111,20 @@ impl Transport for MemoryPorts {
         self.hub.lock().reports.push_back((self.me, bytes.to_vec()));
         self.hub.inner.1.notify_all();
         Ok(())
+    }
+
+    fn wake_peers(&mut self, _peers: &[AgentId]) -> Result<(), TransportError> {
+        // `broadcast` already woke everyone waiting on the hub.
+        Ok(())
+    }
+
+    fn wait_peers(&mut self, timeout: Duration) {
+        let me = usize::from(self.me);
+        let guard = self.hub.lock();
+        let _ = self
+            .hub
+            .inner
+            .1
+            .wait_timeout_while(guard, timeout, |s| s.inboxes.get(me).is_some_and(Vec::is_empty));
     }
 }

@@ -55,4 +55,10 @@ pub trait Transport {
     fn broadcast(&mut self, bytes: &[u8]) -> Result<(), TransportError>;
     /// Sends a message to the orchestrator and wakes it.
     fn send_up(&mut self, bytes: &[u8]) -> Result<(), TransportError>;
+    /// Wakes `peers` (after a broadcast they are waiting for, as in the
+    /// rounds of a consensus).
+    fn wake_peers(&mut self, peers: &[AgentId]) -> Result<(), TransportError>;
+    /// Waits until a peer or the orchestrator may have sent something, or
+    /// the timeout passes.
+    fn wait_peers(&mut self, timeout: Duration);
 }

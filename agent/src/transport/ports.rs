@@ -20,6 +20,8 @@ pub struct IoxPorts {
     wake: iceoryx2::port::listener::Listener<Svc>,
     report: BytesPublisher,
     orchestrator: iceoryx2::port::notifier::Notifier<Svc>,
+    /// Notifiers on every other agent's wake service, by agent id.
+    peer_wakes: Vec<(AgentId, iceoryx2::port::notifier::Notifier<Svc>)>,
     pending: VecDeque<Vec<u8>>,
 }
 
@@ -33,15 +35,17 @@ impl IoxPorts {
         let others = n.saturating_sub(1);
         let buffer = iox::publisher(&node, &service::agent_buffer(swarm, me), n, others, limits)?;
         let mut peers = Vec::with_capacity(others);
+        let mut peer_wakes = Vec::with_capacity(others);
         for peer in (0..n).filter_map(|p| AgentId::try_from(p).ok()).filter(|&p| p != me) {
             let sub = iox::subscriber(&node, &service::agent_buffer(swarm, peer), n, others, limits)?;
             peers.push((peer, sub));
+            peer_wakes.push((peer, iox::notifier(&node, &service::agent_wake(swarm, peer), n, n)?));
         }
         let commands = iox::subscriber(&node, &service::agent_command(swarm, me), n, 1, limits)?;
-        let wake = iox::listener(&node, &service::agent_wake(swarm, me), n, 1)?;
+        let wake = iox::listener(&node, &service::agent_wake(swarm, me), n, n)?;
         let report = iox::publisher(&node, &service::agent_report(swarm, me), n, 1, limits)?;
         let orchestrator = iox::notifier(&node, &service::orchestrator_wake(swarm), n, n)?;
-        Ok(Self { node, buffer, peers, commands, wake, report, orchestrator, pending: VecDeque::new() })
+        Ok(Self { node, buffer, peers, commands, wake, report, orchestrator, peer_wakes, pending: VecDeque::new() })
     }
 
     fn take_commands(&mut self) {
@@ -83,6 +87,21 @@ impl Transport for IoxPorts {
 
     fn broadcast(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
         Ok(iox::send_bytes(&self.buffer, bytes)?)
+    }
+
+    fn wake_peers(&mut self, peers: &[AgentId]) -> Result<(), TransportError> {
+        for (id, notifier) in &self.peer_wakes {
+            if peers.contains(id) {
+                notifier.notify().map_err(|e| TransportError::Wait(format!("cannot wake agent {id}: {e:?}")))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn wait_peers(&mut self, timeout: Duration) {
+        // Command notifications consumed here are not lost: commands are
+        // read from their subscriber, not from the notifications.
+        let _ = self.wake.timed_wait(|_| {}, timeout);
     }
 
     fn send_up(&mut self, bytes: &[u8]) -> Result<(), TransportError> {

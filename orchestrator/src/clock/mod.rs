@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
 use protocol::agent_to_orchestrator::{Report, Upward};
-use protocol::orchestrator_to_agent::{ClockMode, TransportLimits};
+use protocol::orchestrator_to_agent::{ClockMode, EstimatorKind, TransportLimits};
 use protocol::validate::{check_upward, Context};
 use protocol::{decode, AgentId, Step, SwarmId};
 use serde_json::json;
@@ -100,9 +100,12 @@ pub struct ClockOutcome {
 pub fn limits(n_agents: usize, scenario: &Scenario) -> TransportLimits {
     let pdf_bytes = scenario.grid.cells() * 8 * scenario.n_targets() * scenario.estimators.len();
     let pair_bytes = 64 + 24 * scenario.n_targets();
+    // A consensus peer can run a few rounds ahead of a slow neighbour; its
+    // round messages must not overwrite each other in the queue.
+    let rounds = if scenario.estimators.contains(&EstimatorKind::Cbdf) { scenario.cbdf_rounds } else { 0 };
     TransportLimits {
         max_message_bytes: u32::try_from(4096 + pdf_bytes + pair_bytes * n_agents).unwrap_or(u32::MAX),
-        subscriber_buffer: 4,
+        subscriber_buffer: 4 + rounds.min(60),
     }
 }
 

@@ -46,6 +46,11 @@ impl Clock<'_> {
             truth: state.targets.clone(),
             links_in: previous.in_neighbours(id),
             links_out: links.out_neighbours(id),
+            links_in_now: links
+                .in_neighbours(id)
+                .into_iter()
+                .filter(|&j| self.agents.get(usize::from(j)) == Some(&super::Liveness::Live))
+                .collect(),
             want_pdf: self.scenario.wants_pdf(k),
         }
     }

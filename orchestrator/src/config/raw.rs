@@ -105,6 +105,13 @@ pub(crate) struct RawEstimation {
     pub estimators: Option<Vec<String>>,
     pub prior: Option<String>,
     pub fifo: Option<RawFifo>,
+    pub cbdf: Option<RawCbdf>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCbdf {
+    pub rounds: Option<i64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -35,6 +35,7 @@ pub(crate) fn scenario(
     let run = run(&top.field("run"), &raw.run, over)?;
     let grid = field(&top.field("field"), &raw.field)?;
     let (estimators, fifo, prior) = estimation(&top.field("estimation"), raw.estimation.as_ref())?;
+    let cbdf_rounds = cbdf_rounds(&top.field("estimation"), raw.estimation.as_ref(), &estimators)?;
 
     let robots_key = top.field("robots");
     if raw.robots.is_empty() {
@@ -87,6 +88,7 @@ pub(crate) fn scenario(
         grid,
         estimators,
         fifo,
+        cbdf_rounds,
         robots,
         targets,
         network,
@@ -249,6 +251,24 @@ fn estimation(
     };
     Ok((estimators, fifo, prior))
 }
+
+/// `[estimation] cbdf = { rounds = R }`: consensus rounds per step
+/// (DBF.md section 5, default 10); only with "cbdf" listed.
+fn cbdf_rounds(key: &Key, raw: Option<&RawEstimation>, estimators: &[EstimatorKind]) -> Checked<u32> {
+    match raw.and_then(|r| r.cbdf.as_ref()) {
+        None => Ok(DEFAULT_CBDF_ROUNDS),
+        Some(_) if !estimators.contains(&EstimatorKind::Cbdf) => {
+            Err(key.field("cbdf").problem("sets CbDF options, but `estimators` does not list \"cbdf\""))
+        }
+        Some(c) => match c.rounds {
+            None => Ok(DEFAULT_CBDF_ROUNDS),
+            Some(r) => check::int_in(&key.field("cbdf").field("rounds"), r, 1, i64::from(protocol::validate::MAX_ROUNDS)).map(to_u32),
+        },
+    }
+}
+
+/// DBF.md section 5.
+pub const DEFAULT_CBDF_ROUNDS: u32 = 10;
 
 /// With `--steps` given, listed steps past the new end are dropped rather
 /// than refused, so a shorter trial run of a config needs no edit.
