@@ -1,0 +1,72 @@
+//! What one CbDF round costs an agent and its links: copy its PDF into a
+//! message, encode it, decode two neighbours' messages, average three PDFs
+//! (a ring), on 100 x 100 and 200 x 200 grids. Prints the bytes one round
+//! puts on each link.
+//!
+//! `cargo bench -p agent --bench consensus -- --warm-up-time 1 --measurement-time 3`
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, BenchmarkId, Criterion};
+
+use agent::consensus::Cbdf;
+use agent::filter::Grid;
+use protocol::agent_to_agent::{AgentMessage, Payload};
+use protocol::orchestrator_to_agent::{AgentSpec, ClockMode, EstimatorKind, FifoOptions, TargetModel, TransportLimits};
+use protocol::sensor::{SensorDomain, SensorModel, SensorSpec};
+use protocol::{decode, encode, GridSpec, Header, SwarmId};
+
+fn spec(side: u32) -> AgentSpec {
+    AgentSpec {
+        swarm: SwarmId(1),
+        agent: 0,
+        seed: 1,
+        steps: 50,
+        grid: GridSpec { x_min: 0.0, x_max: 100.0, y_min: 0.0, y_max: 100.0, nx: side, ny: side },
+        sensors: vec![SensorSpec { model: SensorModel::Range { sigma: 5.0 }, domain: SensorDomain::default() }; 3],
+        targets: vec![TargetModel::STATIC],
+        estimators: vec![EstimatorKind::Cbdf],
+        fifo: FifoOptions::default(),
+        clock: ClockMode::Lockstep,
+        first_step: 1,
+        previous_last_step: 0,
+        cbdf_rounds: 10,
+        limits: TransportLimits { max_message_bytes: 1 << 26, subscriber_buffer: 14 },
+    }
+}
+
+fn round(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cbdf_round");
+    for side in [100u32, 200] {
+        let spec = spec(side);
+        let Ok(grid) = Grid::new(spec.grid) else { return };
+        let Ok(mut cbdf) = Cbdf::new(&spec, &grid) else { return };
+        let header = Header { swarm: SwarmId(1), sender: 0, step: 1 };
+        let neighbour = encode(&AgentMessage { header, payloads: vec![cbdf.share(1)] });
+        println!("cbdf {side}x{side}: {} bytes per round per link", neighbour.len());
+        group.bench_with_input(BenchmarkId::from_parameter(format!("{side}x{side}")), &side, |b, _| {
+            b.iter(|| {
+                let mine = encode(&AgentMessage { header, payloads: vec![cbdf.share(1)] });
+                let got: Vec<AgentMessage> =
+                    (0..2).filter_map(|_| decode::<AgentMessage>(black_box(&neighbour)).ok()).collect();
+                let pdfs: Vec<&[Vec<f64>]> = got
+                    .iter()
+                    .filter_map(|m| match m.payloads.first() {
+                        Some(Payload::Cbdf { pdfs, .. }) => Some(pdfs.as_slice()),
+                        _ => None,
+                    })
+                    .collect();
+                let _ = cbdf.mix(&pdfs);
+                black_box(mine.len())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, round);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
