@@ -8,6 +8,19 @@ use std::time::{Duration, Instant};
 
 pub const SWARM: &str = env!("CARGO_BIN_EXE_swarm");
 
+/// Every file (and the `pdf/` folder) RECORD.md promises.
+pub const RECORD_FILES: [&str; 9] = [
+    "run.json",
+    "truth.csv",
+    "robots.csv",
+    "topology.csv",
+    "measurements.csv",
+    "estimates.csv",
+    "events.jsonl",
+    "summary.json",
+    "pdf",
+];
+
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }

@@ -5,18 +5,6 @@ use std::collections::BTreeSet;
 
 use crate::common::*;
 
-const RECORD_FILES: [&str; 9] = [
-    "run.json",
-    "truth.csv",
-    "robots.csv",
-    "topology.csv",
-    "measurements.csv",
-    "estimates.csv",
-    "events.jsonl",
-    "summary.json",
-    "pdf",
-];
-
 fn check_full_record(name: &str, config_name: &str) {
     let out = out_dir(name);
     let output = run(config_name, &out, &[]);

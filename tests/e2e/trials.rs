@@ -4,24 +4,12 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::common::{json, out_dir, run, swarm, Csv};
+use crate::common::{json, out_dir, run, swarm, Csv, RECORD_FILES};
 
 const CONFIG: &str = "ring6-static-hetero.toml";
 const TRIALS: usize = 3;
 const STEPS: u32 = 10;
 const AGENTS: usize = 6;
-
-/// Every file RECORD.md promises.
-const RECORD_FILES: [&str; 8] = [
-    "run.json",
-    "truth.csv",
-    "robots.csv",
-    "topology.csv",
-    "measurements.csv",
-    "estimates.csv",
-    "events.jsonl",
-    "summary.json",
-];
 
 /// The aggregate is computed in the same order as here, but the test does
 /// not rely on it: 1e-12 relative is far below any real difference and far
@@ -111,7 +99,7 @@ fn trials_are_independent_records_with_a_recomputable_aggregate() {
     for i in 0..TRIALS {
         let dir = trial_dir(&out, i);
         for f in RECORD_FILES {
-            assert!(dir.join(f).is_file(), "{} missing", dir.join(f).display());
+            assert!(dir.join(f).exists(), "{} missing", dir.join(f).display());
         }
         assert!(dir.join("pdf/cf").is_dir(), "{}: no pdf/cf", dir.display());
         assert_eq!(json(&dir.join("summary.json"))["steps_completed"], STEPS);
