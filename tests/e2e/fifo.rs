@@ -88,16 +88,16 @@ fn lifo_fused(links: &[Vec<(usize, usize)>], n: usize) -> Vec<BTreeSet<(usize, u
             if k > 1 {
                 for &(from, to) in &links[k - 2] {
                     if to == i {
-                        for j in 0..n {
-                            cb[i][j] = cb[i][j].max(sent[from][j]);
+                        for (mine, theirs) in cb[i].iter_mut().zip(&sent[from]) {
+                            *mine = (*mine).max(*theirs);
                         }
                     }
                 }
             }
             cb[i][i] = Some(k);
-            for j in 0..n {
-                if let Some(t) = cb[i][j] {
-                    seen[i].insert((j, t));
+            for (j, entry) in cb[i].iter().enumerate() {
+                if let Some(t) = entry {
+                    seen[i].insert((j, *t));
                 }
             }
         }
@@ -138,19 +138,19 @@ fn fifo_fuses_what_the_links_delivered_and_lifo_loses_some() {
     };
     let lifo = lifo_fused(&rec.links, n);
     let mut lifo_lost_somewhere = false;
-    for i in 0..n {
+    for (i, lifo_set) in lifo.iter().enumerate() {
         let fifo_set = delivered(i);
         let expected = rec.product(|j, t| fifo_set.contains(&(j, t)));
         let (_, got) = npy(&out.join(format!("pdf/fifo/a{i}_t0_k{k}.npy")));
         let diff = max_diff(&expected, &got);
         assert!(diff < TOLERANCE, "agent {i}: FIFO posterior differs from the delivered product by {diff}");
 
-        assert!(lifo[i].is_subset(&fifo_set), "agent {i}: LIFO fused a pair the links never delivered");
-        let lifo_expected = rec.product(|j, t| lifo[i].contains(&(j, t)));
+        assert!(lifo_set.is_subset(&fifo_set), "agent {i}: LIFO fused a pair the links never delivered");
+        let lifo_expected = rec.product(|j, t| lifo_set.contains(&(j, t)));
         let (_, lifo_got) = npy(&out.join(format!("pdf/lifo/a{i}_t0_k{k}.npy")));
         let diff = max_diff(&lifo_expected, &lifo_got);
         assert!(diff < TOLERANCE, "agent {i}: LIFO posterior differs from the product of its entries by {diff}");
-        lifo_lost_somewhere |= lifo[i].len() < fifo_set.len();
+        lifo_lost_somewhere |= lifo_set.len() < fifo_set.len();
     }
     assert!(lifo_lost_somewhere, "LIFO lost no pair on a switching topology with failures");
     let estimates = Csv::read(&out.join("estimates.csv"));
