@@ -16,7 +16,6 @@ use protocol::orchestrator_to_agent::{FifoOptions, TargetModel};
 use protocol::{AgentId, GridSpec, Pose, Step, Vec2};
 
 use super::testkit::{fjsc, lockstep, world, Links, World};
-use super::tests::reference_log_likelihood;
 use super::{FifoDbf, Incoming, LifoDbf};
 use crate::filter::Grid;
 
@@ -93,27 +92,6 @@ fn run_traced(
     (trace, max_cb)
 }
 
-/// `prior * prod L` over `fused`, normalised, from the reference formulas.
-fn reference_static(w: &World, fused: &[(usize, Step)]) -> Vec<f64> {
-    let log_w: Vec<f64> = grid()
-        .centers()
-        .iter()
-        .map(|&x| {
-            fused
-                .iter()
-                .map(|&(j, t)| {
-                    let p = w.pair(j, t);
-                    reference_log_likelihood(&w.sensors[j], p.pose, p.readings[0].reading, x)
-                })
-                .sum()
-        })
-        .collect();
-    let max = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let e: Vec<f64> = log_w.iter().map(|l| (l - max).exp()).collect();
-    let total: f64 = e.iter().sum();
-    e.iter().map(|v| v / total).collect()
-}
-
 /// Largest difference to `want`, relative to the peak of `got`.
 fn rel_diff(got: &[f64], want: &[f64]) -> f64 {
     let peak = got.iter().copied().fold(0.0, f64::max);
@@ -183,7 +161,7 @@ proptest! {
                 .flat_map(|j| (1..=k_max).map(move |t| (j, t)))
                 .filter(|&(j, t)| links.holders(j, t, k_max, Step::MAX)[i])
                 .collect();
-            let want = reference_static(&w, &reached);
+            let want = w.reference_static(&grid(), &reached);
             let got = fifo[i].posterior(0).expect("one target").as_slice();
             // Tolerance as in the LIFO tests: rounding moves masses by
             // ~1e-13 relative; a missing or doubled reading by O(1).
@@ -223,8 +201,8 @@ fn lifo_loses_what_fifo_delivers() {
     let lifo_set = [own, vec![(0, 3)]].concat();
     let fifo_got = fifo[1].posterior(0).expect("one target").as_slice();
     let lifo_got = lifo[1].posterior(0).expect("one target").as_slice();
-    assert!(rel_diff(fifo_got, &reference_static(&w, &fifo_set)) <= 1e-9);
-    assert!(rel_diff(lifo_got, &reference_static(&w, &lifo_set)) <= 1e-9);
+    assert!(rel_diff(fifo_got, &w.reference_static(&grid(), &fifo_set)) <= 1e-9);
+    assert!(rel_diff(lifo_got, &w.reference_static(&grid(), &lifo_set)) <= 1e-9);
     assert!(rel_diff(lifo_got, fifo_got) > 1e-6, "the two lost pairs matter");
     assert_eq!(lifo[1].losses().overwritten, 2);
     assert_eq!(fifo[1].lost_pairs(), 0);

@@ -17,7 +17,8 @@ use protocol::orchestrator_to_agent::TargetModel;
 use protocol::sensor::{SensorDomain, SensorModel, SensorSpec};
 use protocol::{AgentId, Pose, Step, Vec2};
 
-use super::tests::FIELD;
+use super::tests::{reference_log_likelihood, FIELD};
+use crate::filter::Grid;
 use crate::sensor::{agent_rng, observe};
 
 /// `steps[k - 1]` holds the directed edges `(from, to)` of `G_k`: what
@@ -172,6 +173,29 @@ pub(super) struct World {
 impl World {
     pub(super) fn pair(&self, j: usize, t: Step) -> &Pair {
         &self.pairs[j][t as usize - 1]
+    }
+
+    /// The static-target posterior on `grid` from a uniform prior and the
+    /// pairs `fused` (robot, step) of target 0, computed with the tests' own
+    /// likelihood formulas.
+    pub(super) fn reference_static(&self, grid: &Grid, fused: &[(usize, Step)]) -> Vec<f64> {
+        let log_w: Vec<f64> = grid
+            .centers()
+            .iter()
+            .map(|&x| {
+                fused
+                    .iter()
+                    .map(|&(j, t)| {
+                        let p = self.pair(j, t);
+                        reference_log_likelihood(&self.sensors[j], p.pose, p.readings[0].reading, x)
+                    })
+                    .sum()
+            })
+            .collect();
+        let max = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let e: Vec<f64> = log_w.iter().map(|l| (l - max).exp()).collect();
+        let total: f64 = e.iter().sum();
+        e.iter().map(|v| v / total).collect()
     }
 }
 

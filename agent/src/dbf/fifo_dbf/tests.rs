@@ -3,8 +3,7 @@
 //! `dbf/fifo_tests.rs`.
 
 use super::*;
-use crate::dbf::testkit::{world, World};
-use crate::dbf::tests::reference_log_likelihood;
+use crate::dbf::testkit::world;
 use protocol::agent_to_agent::TargetReading;
 use protocol::sensor::{Reading, SensorDomain, SensorModel};
 use protocol::{GridSpec, Pose, Vec2};
@@ -46,26 +45,6 @@ fn filter(
     first: Step,
 ) -> FifoDbf {
     FifoDbf::new(own, grid(), vec![range(1.0); n], targets, options, first).expect("valid")
-}
-
-fn reference(w: &World, fused: &[(usize, Step)]) -> Vec<f64> {
-    let log_w: Vec<f64> = grid()
-        .centers()
-        .iter()
-        .map(|&x| {
-            fused
-                .iter()
-                .map(|&(j, t)| {
-                    let p = w.pair(j, t);
-                    reference_log_likelihood(&w.sensors[j], p.pose, p.readings[0].reading, x)
-                })
-                .sum()
-        })
-        .collect();
-    let max = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let e: Vec<f64> = log_w.iter().map(|l| (l - max).exp()).collect();
-    let total: f64 = e.iter().sum();
-    e.iter().map(|v| v / total).collect()
 }
 
 /// Three robots, all linked both ways every step, trimming on. Robot 2
@@ -132,7 +111,7 @@ fn a_restarted_agent_skips_what_the_others_trimmed_then_catches_up() {
         (0..n).flat_map(|j| (told..k_max).map(move |t| (j, t))).collect();
     fused.push((2, k_max));
     let got = restarted.posterior(0).expect("one target").as_slice();
-    let want = reference(&w, &fused);
+    let want = w.reference_static(&grid(), &fused);
     let peak = got.iter().copied().fold(0.0, f64::max);
     let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(worst <= 1e-9 * peak, "max diff {worst} vs peak {peak}");
