@@ -32,6 +32,8 @@ fn spec(side: u32) -> AgentSpec {
         previous_last_step: 0,
         cbdf_rounds: 10,
         limits: TransportLimits { max_message_bytes: 1 << 26, subscriber_buffer: 14 },
+        prior: protocol::planning::Prior::Uniform,
+        mission: None,
     }
 }
 

@@ -19,6 +19,8 @@ pub enum CbdfError {
     Model(#[from] PredictError),
     #[error("agent {0} has no sensor in the spec")]
     NoSensor(u16),
+    #[error("prior: {0}")]
+    Prior(#[from] crate::filter::PdfError),
 }
 
 pub struct Cbdf {
@@ -31,10 +33,11 @@ pub struct Cbdf {
 impl Cbdf {
     pub fn new(spec: &AgentSpec, grid: &Grid) -> Result<Self, CbdfError> {
         let sensor = *spec.sensors.get(usize::from(spec.agent)).ok_or(CbdfError::NoSensor(spec.agent))?;
+        let prior = crate::filter::prior::prior_pdf(grid, &spec.prior)?;
         let tracks = spec
             .targets
             .iter()
-            .map(|m| Ok((Pdf::uniform(grid), Predictor::new(grid, m)?)))
+            .map(|m| Ok((prior.clone(), Predictor::new(grid, m)?)))
             .collect::<Result<Vec<_>, CbdfError>>()?;
         Ok(Self { grid: grid.clone(), sensor, rounds: spec.cbdf_rounds, tracks })
     }

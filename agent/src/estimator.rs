@@ -3,10 +3,12 @@
 
 use protocol::agent_to_agent::{Pair, Payload, TrackRow};
 use protocol::orchestrator_to_agent::{AgentSpec, EstimatorKind};
+use protocol::planning::Prior;
 use protocol::{Step, TargetId};
 
 use crate::dbf::{BuildError, FifoDbf, Incoming, LifoDbf, StepError};
 use crate::filter::grid::Grid;
+use crate::filter::prior::mixture_weights;
 use crate::filter::pdf::Pdf;
 use crate::filter::{BayesFilter, GridFilter, ParticleFilter, ParticleParams, DEFAULT_PARTICLES};
 
@@ -68,7 +70,21 @@ pub fn build(kind: EstimatorKind, spec: &AgentSpec, grid: &Grid) -> Result<Box<d
 }
 
 fn lifo<F: BayesFilter>(spec: &AgentSpec, grid: &Grid, params: &F::Params) -> Result<LifoDbf<F>, BuildError> {
-    LifoDbf::with_filter(spec.agent, grid.clone(), spec.sensors.clone(), spec.targets.clone(), params)
+    let mut lifo = LifoDbf::with_filter(spec.agent, grid.clone(), spec.sensors.clone(), spec.targets.clone(), params)?;
+    for_each_prior(spec, grid, |t, w| lifo.set_prior(t, w))?;
+    Ok(lifo)
+}
+
+/// Calls `set` with the prior's weights for every target, unless the prior
+/// is the uniform one the filters start from.
+fn for_each_prior(
+    spec: &AgentSpec,
+    grid: &Grid,
+    mut set: impl FnMut(TargetId, Vec<f64>) -> Result<(), BuildError>,
+) -> Result<(), BuildError> {
+    let Prior::Mixture(components) = &spec.prior else { return Ok(()) };
+    let weights = mixture_weights(grid, components);
+    (0..spec.targets.len()).try_for_each(|t| set(TargetId::try_from(t).unwrap_or(TargetId::MAX), weights.clone()))
 }
 
 fn fifo<F: BayesFilter>(spec: &AgentSpec, grid: &Grid, params: &F::Params) -> Result<FifoDbf<F>, BuildError> {
@@ -81,6 +97,7 @@ fn fifo<F: BayesFilter>(spec: &AgentSpec, grid: &Grid, params: &F::Params) -> Re
         spec.first_step,
         params,
     )?;
+    for_each_prior(spec, grid, |t, w| fifo.set_prior(t, w))?;
     // Steps while no process of this robot ran: nobody will ever have its
     // pairs of them, so it says so with empty ones.
     if spec.first_step > 1 {
@@ -207,6 +224,8 @@ mod tests {
             previous_last_step: 0,
             cbdf_rounds: 10,
             limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
+        prior: protocol::planning::Prior::Uniform,
+        mission: None,
         }
     }
 

@@ -112,6 +112,7 @@ mod tests {
             links_out: vec![],
             links_in_now: vec![],
             want_pdf: false,
+            obstacles: vec![],
         }
     }
 

@@ -186,7 +186,7 @@ impl Agent {
             warn!(step = k, "a filter found no cell consistent with its evidence and kept its PDF");
         }
         let message = encode(&AgentMessage { header: self.header(k), payloads });
-        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats };
+        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan: None };
         Ok(StepOutput { message, report })
     }
 }

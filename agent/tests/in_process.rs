@@ -30,6 +30,8 @@ fn spec(agent: u16) -> AgentSpec {
         previous_last_step: 0,
         cbdf_rounds: 10,
         limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
+        prior: protocol::planning::Prior::Uniform,
+        mission: None,
     }
 }
 
@@ -47,6 +49,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         links_out: neighbours(i),
         links_in_now: neighbours(i),
         want_pdf: false,
+        obstacles: vec![],
     }))
 }
 

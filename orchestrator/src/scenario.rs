@@ -8,6 +8,9 @@ use protocol::control::Action;
 use protocol::orchestrator_to_agent::{
     AgentSpec, EstimatorKind, FifoOptions, TargetModel, TransportLimits,
 };
+use protocol::planning::{
+    Mission, ObstacleShape, ObstacleSpec, PlannerSpec, RobotKinematics, RobotLimits, RobotModel, SqpOptions,
+};
 use protocol::sensor::{SensorModel, SensorSpec};
 use protocol::{AgentId, GridSpec, Step, SwarmId};
 use serde::{Serialize, Serializer};
@@ -39,20 +42,16 @@ pub struct ScheduledAction {
     pub action: Action,
 }
 
-/// The filters' initial PDF.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Prior {
-    /// Equal mass in every cell of the grid.
-    Uniform,
-}
+/// The filters' initial PDF: uniform, or a Gaussian mixture.
+pub use protocol::planning::Prior;
 
-impl Prior {
-    /// The name in configs and `run.json`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Prior::Uniform => "uniform",
-        }
+/// `run.json`'s `prior`: `"uniform"` or `{"mixture": [{weight, mean, cov}]}`.
+pub fn prior_json(prior: &Prior) -> Value {
+    match prior {
+        Prior::Uniform => "uniform".into(),
+        Prior::Mixture(cs) => json!({ "mixture": cs.iter().map(|c| json!({
+            "weight": c.weight, "mean": [c.mean.x, c.mean.y], "cov": c.cov,
+        })).collect::<Vec<_>>() }),
     }
 }
 
@@ -60,6 +59,27 @@ impl Prior {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotSpec {
     pub sensor: SensorSpec,
+    /// Its path; for a planned robot, a static motion at its start pose.
+    pub motion: Motion,
+    /// It moves by its own planner ([`Scenario::planning`]).
+    pub planned: bool,
+}
+
+/// How planned robots move and plan: one `[planning]` for all of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Planning {
+    pub model: RobotModel,
+    pub limits: RobotLimits,
+    /// Seconds per step.
+    pub dt: f64,
+    pub planner: PlannerSpec,
+    pub sqp: SqpOptions,
+}
+
+/// One obstacle; its id is its index in [`Scenario::obstacles`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    pub shape: ObstacleShape,
     pub motion: Motion,
 }
 
@@ -112,6 +132,9 @@ pub struct Scenario {
     /// duplicates, each in `1..=steps`.
     pub pdf_steps: Vec<Step>,
     pub prior: Prior,
+    /// Set when some robot is planned.
+    pub planning: Option<Planning>,
+    pub obstacles: Vec<Obstacle>,
 }
 
 impl Scenario {
@@ -172,7 +195,25 @@ impl Scenario {
             previous_last_step: 0,
             cbdf_rounds: self.cbdf_rounds,
             limits,
+            prior: self.prior.clone(),
+            mission: self.mission(agent),
         }
+    }
+
+    /// The mission of robot `agent`, if it is planned.
+    pub fn mission(&self, agent: AgentId) -> Option<Mission> {
+        let robot = self.robots.get(usize::from(agent)).filter(|r| r.planned)?;
+        let p = self.planning?;
+        Some(Mission {
+            kinematics: RobotKinematics { model: p.model, limits: p.limits, dt: p.dt, start: robot.motion.pose_at(1) },
+            planner: p.planner,
+            sqp: p.sqp,
+            obstacles: self
+                .obstacles
+                .iter()
+                .map(|o| ObstacleSpec { shape: o.shape, moving: !matches!(o.motion, Motion::Static { .. }) })
+                .collect(),
+        })
     }
 
     /// The resolved scenario in `run.json`'s shape (RECORD.md): `name`,
@@ -189,11 +230,15 @@ impl Scenario {
             .iter()
             .enumerate()
             .map(|(id, r)| {
+                let mut motion = json!(r.motion);
+                if r.planned {
+                    motion["kind"] = "planned".into();
+                }
                 json!({
                     "id": id,
                     "sensor": sensor_json(&r.sensor),
                     "estimators": estimators,
-                    "motion": r.motion,
+                    "motion": motion,
                 })
             })
             .collect();
@@ -222,7 +267,7 @@ impl Scenario {
             "estimators": estimators,
             "fifo": { "trimming": self.fifo.trimming, "window": self.fifo.window },
             "cbdf": { "rounds": self.cbdf_rounds },
-            "prior": self.prior,
+            "prior": prior_json(&self.prior),
             "network": self.network,
             "actions": actions,
             "record": { "pdf_steps": self.pdf_steps },
@@ -231,6 +276,12 @@ impl Scenario {
         });
         if let Some(rate) = self.rate {
             v["rate"] = rate.into();
+        }
+        if let Some(p) = &self.planning {
+            v["planning"] = planning_json(p);
+        }
+        if !self.obstacles.is_empty() {
+            v["obstacles"] = self.obstacles.iter().enumerate().map(|(id, o)| obstacle_json(id, o)).collect();
         }
         v
     }
@@ -264,6 +315,61 @@ pub fn action_json(action: &Action) -> Value {
             v["oneway"] = (*oneway).into();
         }
         Action::Heal | Action::Pause | Action::Resume | Action::Status => {}
+    }
+    v
+}
+
+/// `[planning]` as resolved, every default filled in.
+pub fn planning_json(p: &Planning) -> Value {
+    let l = p.limits;
+    let mut v = json!({
+        "planner": p.planner.name(),
+        "model": p.model.name(),
+        "dt": p.dt,
+        "speed": [l.v_min, l.v_max],
+        "accel": [l.a_min, l.a_max],
+        "omega_max": l.omega_max,
+        "horizon": p.planner.horizon(),
+        "sqp": { "max_iterations": p.sqp.max_iterations, "tolerance": p.sqp.tolerance, "time_limit_ms": p.sqp.time_limit_ms },
+    });
+    match p.planner {
+        PlannerSpec::Tracking(t) => {
+            v["w1"] = t.w1.into();
+            v["w2"] = t.w2.into();
+            v["alpha1"] = t.alpha1.into();
+            v["alpha2"] = t.alpha2.into();
+            let k = t.kalman;
+            v["kalman"] = json!({ "a": k.a, "bu": [k.bu.x, k.bu.y], "q": k.q, "mean": [k.mean.x, k.mean.y], "cov": k.cov });
+        }
+        PlannerSpec::Search(s) => {
+            v["w1"] = s.w1.into();
+            v["w2"] = s.w2.into();
+            v["w3"] = s.w3.into();
+            v["pnd_threshold"] = s.pnd_threshold.into();
+            v["safe_distance"] = s.safe_distance.into();
+            v["stop_cov_norm"] = s.stop_cov_norm.into();
+            v["estimator"] = s.estimator.name().into();
+            v["components"] = match s.components {
+                protocol::planning::Components::Fixed(n) => n.into(),
+                protocol::planning::Components::Auto { max } => json!({ "auto": { "max": max } }),
+            };
+        }
+    }
+    v
+}
+
+/// An obstacle in `run.json`: `{"id", "shape", "radius" | "size", "motion"}`.
+pub fn obstacle_json(id: usize, o: &Obstacle) -> Value {
+    let mut v = json!({ "id": id, "motion": o.motion });
+    match o.shape {
+        ObstacleShape::Circle { radius } => {
+            v["shape"] = "circle".into();
+            v["radius"] = radius.into();
+        }
+        ObstacleShape::Rectangle { width, height } => {
+            v["shape"] = "rectangle".into();
+            v["size"] = json!([width, height]);
+        }
     }
     v
 }

@@ -79,4 +79,6 @@ pub struct Report {
     pub readings: Vec<TargetReading>,
     pub estimates: Vec<Estimate>,
     pub inbox: Inbox,
+    /// What the planner chose, for a robot with a mission.
+    pub plan: Option<crate::planning::PlanReport>,
 }

@@ -16,6 +16,7 @@ pub mod codec;
 pub mod common;
 pub mod control;
 pub mod orchestrator_to_agent;
+pub mod planning;
 pub mod sensor;
 pub mod service;
 pub mod validate;

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::planning::{Mission, Prior};
 use crate::sensor::SensorSpec;
 use crate::{AgentId, GridSpec, Header, Pose, Step, SwarmId, Vec2};
 
@@ -143,6 +144,11 @@ pub struct AgentSpec {
     /// CbDF: rounds of PDF exchange per step.
     pub cbdf_rounds: u32,
     pub limits: TransportLimits,
+    /// The filters' initial belief about every target.
+    pub prior: Prior,
+    /// `Some`: this robot moves itself by its planner; `None`: it follows
+    /// the orchestrator's script.
+    pub mission: Option<Mission>,
 }
 
 impl AgentSpec {
@@ -178,6 +184,9 @@ pub struct Tick {
     pub links_in_now: Vec<AgentId>,
     /// Send the full PDFs back in this step's report (for `pdf/`).
     pub want_pdf: bool,
+    /// Where every obstacle is at this step, indexed like
+    /// `Mission::obstacles` (empty for a scenario without obstacles).
+    pub obstacles: Vec<Vec2>,
 }
 
 impl crate::Message for Command {}

@@ -4,6 +4,7 @@
 use crate::agent_to_agent::{AgentMessage, Pair, Payload, TrackRow};
 use crate::agent_to_orchestrator::{Report, Upward};
 use crate::orchestrator_to_agent::{Command, Tick};
+use crate::planning::PlanReport;
 use crate::{Header, Step, SwarmId};
 
 /// What a receiver knows about its swarm.
@@ -147,6 +148,8 @@ pub fn check_tick(t: &Tick, ctx: &Context) -> Result<(), Invalid> {
     finite("pose", t.pose.is_finite())?;
     at_most("targets", t.truth.len(), ctx.n_targets)?;
     finite("truth", t.truth.iter().all(|v| v.is_finite()))?;
+    at_most("obstacles", t.obstacles.len(), MAX_OBSTACLES)?;
+    finite("obstacles", t.obstacles.iter().all(|v| v.is_finite()))?;
     for &a in t.links_in.iter().chain(&t.links_out) {
         if usize::from(a) >= ctx.n_agents {
             return Err(Invalid::AgentOutOfRange(a));
@@ -194,7 +197,28 @@ fn check_report(r: &Report, ctx: &Context, owner: u16) -> Result<(), Invalid> {
             finite("pdf", pdf.iter().all(|p| p.is_finite()))?;
         }
     }
+    if let Some(plan) = &r.plan {
+        check_plan(plan)?;
+    }
     Ok(())
+}
+
+/// Most obstacles a tick may carry.
+pub const MAX_OBSTACLES: usize = 1024;
+/// Longest planning horizon.
+pub const MAX_HORIZON: usize = 64;
+
+fn check_plan(p: &PlanReport) -> Result<(), Invalid> {
+    at_most("planned", p.planned.len(), MAX_HORIZON)?;
+    let kalman_ok = p.kalman.is_none_or(|k| k.mean.is_finite() && k.cov.iter().all(|c| c.is_finite()));
+    let numbers_ok = p.next.is_finite()
+        && p.speed.is_finite()
+        && p.input.iter().all(|u| u.is_finite())
+        && p.planned.iter().all(|v| v.is_finite())
+        && !p.objective.is_nan()
+        && p.pnd.is_none_or(f64::is_finite)
+        && kalman_ok;
+    finite("plan", numbers_ok)
 }
 
 pub fn check_upward(u: &Upward, ctx: &Context, owner: u16) -> Result<(), Invalid> {
@@ -304,7 +328,7 @@ mod tests {
             pdf,
         };
         let up = |e: Estimate| {
-            Upward::Report(Report { header: header(0, 1), pose: Pose::default(), readings: vec![], estimates: vec![e], inbox: Inbox::default() })
+            Upward::Report(Report { header: header(0, 1), pose: Pose::default(), readings: vec![], estimates: vec![e], inbox: Inbox::default(), plan: None })
         };
         assert_eq!(check_upward(&up(estimate(Some(vec![0.25; 4]), 1.0)), &ctx(), 0), Ok(()));
         assert_eq!(

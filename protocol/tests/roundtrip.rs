@@ -5,6 +5,7 @@ use proptest::prelude::*;
 use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading, TrackRow};
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
 use protocol::orchestrator_to_agent::{Command, EstimatorKind, Tick};
+use protocol::planning::{KalmanState, PlanReport};
 use protocol::sensor::Reading;
 use protocol::{decode, encode, Header, Pose, SwarmId, Vec2};
 
@@ -86,6 +87,25 @@ fn estimate() -> impl Strategy<Value = Estimate> {
         })
 }
 
+fn plan() -> impl Strategy<Value = PlanReport> {
+    (pose(), prop::collection::vec(vec2(), 0..8), prop::option::of(vec2()), any::<u32>(), prop::option::of("[a-z ]{0,12}"))
+        .prop_map(|(next, planned, kalman, n, fallback)| PlanReport {
+            next,
+            speed: f64::from(n % 4),
+            input: [0.5, -0.25],
+            planned,
+            objective: f64::from(n) / 7.0,
+            fallback,
+            iterations: n % 20,
+            solve_us: n,
+            fallbacks: n % 3,
+            kalman: kalman.map(|mean| KalmanState { mean, cov: [2.0, 0.1, 0.1, 3.0] }),
+            pnd: (n % 2 == 0).then_some(0.25),
+            components: n % 5,
+            localised: n % 2 == 1,
+        })
+}
+
 proptest! {
     #[test]
     fn agent_messages_round_trip(m in agent_message()) {
@@ -94,14 +114,16 @@ proptest! {
 
     #[test]
     fn commands_round_trip(h in header(), p in pose(), truth in prop::collection::vec(vec2(), 0..4),
-                           links in prop::collection::vec(any::<u16>(), 0..8), want_pdf in any::<bool>()) {
-        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf });
+                           links in prop::collection::vec(any::<u16>(), 0..8), want_pdf in any::<bool>(),
+                           obstacles in prop::collection::vec(vec2(), 0..4)) {
+        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles });
         prop_assert_eq!(decode::<Command>(&encode(&c)), Ok(c));
     }
 
     #[test]
-    fn reports_round_trip(h in header(), p in pose(), es in prop::collection::vec(estimate(), 0..3)) {
-        let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default() });
+    fn reports_round_trip(h in header(), p in pose(), es in prop::collection::vec(estimate(), 0..3),
+                          plan in prop::option::of(plan())) {
+        let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default(), plan });
         prop_assert_eq!(decode::<Upward>(&encode(&u)), Ok(u));
     }
 

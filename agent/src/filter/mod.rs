@@ -20,6 +20,7 @@ mod kernel;
 pub mod particle;
 pub mod pdf;
 pub mod predict;
+pub mod prior;
 pub mod update;
 
 pub use bayes::{BayesFilter, GridFilter};

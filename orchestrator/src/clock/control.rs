@@ -76,6 +76,10 @@ impl Clock<'_> {
                     let _ = self.bus.cleanup_dead();
                     let mut spec = self.scenario.agent_spec(self.swarm, *agent, self.limits);
                     spec.first_step = effective_step.max(1);
+                    // A planned robot resumes from where it stopped.
+                    if let Some(m) = spec.mission.as_mut() {
+                        m.kinematics.start = self.world.robot_pose(usize::from(*agent), spec.first_step);
+                    }
                     spec.previous_last_step = self.last_reported.get(usize::from(*agent)).copied().unwrap_or(0);
                     let _ = self.supervisor.send(SupervisorRequest::Restart { agent: *agent, spec: encode(&spec) });
                     Ok(())

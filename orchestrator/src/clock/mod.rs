@@ -6,6 +6,7 @@
 
 mod control;
 mod inputs;
+mod planning;
 mod step;
 
 use std::collections::{BTreeMap, VecDeque};
@@ -25,6 +26,7 @@ use crate::baseline::cf::{CfError, Centralised};
 use crate::bus::Bus;
 use crate::links::control::LinkControl;
 use crate::links::LinkSet;
+use crate::record::planning::PlanRecord;
 use crate::record::{Record, RecordError};
 use crate::scenario::{Scenario, ScheduledAction};
 use crate::score::Scoreboard;
@@ -61,6 +63,8 @@ pub struct Clock<'a> {
     limits: TransportLimits,
     bus: Bus,
     record: Record,
+    /// Planned robots' and obstacles' files, when the scenario has them.
+    plans: Option<PlanRecord>,
     world: World,
     cf: Centralised,
     score: Scoreboard,
@@ -127,6 +131,9 @@ impl<'a> Clock<'a> {
             swarm,
             limits: limits(n, scenario),
             bus,
+            plans: (scenario.planning.is_some() || !scenario.obstacles.is_empty())
+                .then(|| PlanRecord::create(record.dir()))
+                .transpose()?,
             record,
             world: World::new(scenario),
             cf: Centralised::new(scenario)?,

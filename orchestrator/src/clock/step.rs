@@ -34,6 +34,7 @@ impl Clock<'_> {
         for (from, to) in links.edges() {
             self.record.link(k, from, to)?;
         }
+        self.record_obstacles(k, &state)?;
         self.current = links.clone();
         Ok(links)
     }
@@ -52,6 +53,7 @@ impl Clock<'_> {
                 .filter(|&j| self.agents.get(usize::from(j)) == Some(&super::Liveness::Live))
                 .collect(),
             want_pdf: self.scenario.wants_pdf(k),
+            obstacles: state.obstacles.clone(),
         }
     }
 
@@ -107,6 +109,7 @@ impl Clock<'_> {
             }
         }
         self.score.step(k, reports, &state, links);
+        self.apply_plans(k, reports, &state)?;
         self.record.flush_step()?;
         self.progress.inc(1);
         Ok(())

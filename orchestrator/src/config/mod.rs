@@ -11,6 +11,7 @@ mod check;
 mod key;
 mod motion;
 mod network;
+mod planning;
 mod raw;
 mod sensor;
 mod validate;
@@ -184,6 +185,12 @@ fn read_raw(text: &str, file: &Path) -> Result<raw::RawConfig, ConfigError> {
 fn plain_words(message: &str) -> String {
     if missing_field(message).is_some() {
         return "is required but missing".to_owned();
+    }
+    if message.contains("untagged enum RawPrior") {
+        return "expected \"uniform\" or { mixture = [{ weight, mean, cov }, ...] }".to_owned();
+    }
+    if message.contains("untagged enum RawComponents") {
+        return "expected a number of components or \"auto\"".to_owned();
     }
     if message.contains("untagged enum RawGraphs") {
         return "expected a preset name in quotes (\"fig3.12\") or a list of graphs, \

@@ -29,6 +29,10 @@ pub(crate) struct RawConfig {
     /// `[[actions]]`: scheduled faults and commands.
     #[serde(default)]
     pub actions: Vec<RawAction>,
+    /// How robots with `motion.kind = "planned"` move and plan.
+    pub planning: Option<RawPlanning>,
+    #[serde(default)]
+    pub obstacles: Vec<RawObstacle>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -103,7 +107,7 @@ pub(crate) struct RawScheduleEntry {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawEstimation {
     pub estimators: Option<Vec<String>>,
-    pub prior: Option<String>,
+    pub prior: Option<RawPrior>,
     pub fifo: Option<RawFifo>,
     pub cbdf: Option<RawCbdf>,
 }
@@ -205,4 +209,104 @@ pub(crate) struct RawMotion {
     pub phase: Option<f64>,
     /// sinusoid
     pub amplitude: Option<f64>,
+}
+
+/// `prior = "uniform"` or `prior = { mixture = [{ weight, mean, cov }, ...] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum RawPrior {
+    Name(String),
+    Mixture(RawMixture),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawMixture {
+    pub mixture: Vec<RawComponent>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawComponent {
+    pub weight: f64,
+    pub mean: RawPoint,
+    pub cov: [f64; 4],
+}
+
+/// `[planning]`: flat like the other kind-dependent tables; which keys a
+/// planner takes is checked in `super::planning`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPlanning {
+    pub planner: String,
+    pub model: Option<String>,
+    pub dt: Option<f64>,
+    /// `[v_min, v_max]`
+    pub speed: Option<RawPoint>,
+    /// `[a_min, a_max]` (unicycle)
+    pub accel: Option<RawPoint>,
+    pub omega_max: Option<f64>,
+    pub horizon: Option<i64>,
+    pub w1: Option<f64>,
+    pub w2: Option<f64>,
+    /// search
+    pub w3: Option<f64>,
+    /// tracking
+    pub alpha1: Option<f64>,
+    /// tracking
+    pub alpha2: Option<f64>,
+    /// tracking: the Kalman filter's model and initial estimate
+    pub kalman: Option<RawKalman>,
+    /// search
+    pub pnd_threshold: Option<f64>,
+    /// search
+    pub safe_distance: Option<f64>,
+    /// search: a number, or "auto"
+    pub components: Option<RawComponents>,
+    /// search
+    pub max_components: Option<i64>,
+    /// search
+    pub stop_cov_norm: Option<f64>,
+    /// search: whose posterior to plan on
+    pub estimator: Option<String>,
+    pub sqp: Option<RawSqp>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum RawComponents {
+    Count(i64),
+    Name(String),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawKalman {
+    pub mean: RawPoint,
+    pub cov: [f64; 4],
+    /// default identity
+    pub a: Option<[f64; 4]>,
+    /// default: the target model's drift
+    pub bu: Option<RawPoint>,
+    /// default: the target model's sigma^2 I (at least 1e-6)
+    pub q: Option<[f64; 4]>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSqp {
+    pub max_iterations: Option<i64>,
+    pub tolerance: Option<f64>,
+    pub time_limit_ms: Option<i64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawObstacle {
+    /// "circle" (radius) or "rectangle" (size)
+    pub shape: String,
+    pub radius: Option<f64>,
+    /// `[width, height]`
+    pub size: Option<RawPoint>,
+    pub motion: RawMotion,
 }

@@ -15,7 +15,10 @@ use super::network::{network, Team};
 use super::raw::{RawConfig, RawEstimation, RawField, RawRecord, RawRun};
 use super::sensor::sensor;
 use super::{Overrides, MAX_CELLS_PER_AXIS, MAX_ROBOTS, MAX_STEPS, MAX_TARGETS};
-use crate::scenario::{Prior, RobotSpec, Scenario, TargetSpec};
+use super::planning;
+use crate::scenario::{Planning, Prior, RobotSpec, Scenario, TargetSpec};
+use protocol::planning::PlannerSpec;
+use protocol::sensor::SensorModel;
 
 /// Lockstep's default patience for a step's reports.
 pub const DEFAULT_STEP_TIMEOUT_MS: u64 = 5000;
@@ -47,9 +50,16 @@ pub(crate) fn scenario(
         let key = robots_key.index(i);
         let sensor = sensor(&key.field("sensor"), &r.sensor)?;
         let motion_key = key.field("motion");
-        let motion = motion::motion(&motion_key, &r.motion, Role::Robot)?;
+        // A planned robot's motion gives where it starts; it is a static
+        // one's table (`at`, `heading`) until its planner moves it.
+        let planned = r.motion.kind == "planned";
+        let mut raw_motion = r.motion.clone();
+        if planned {
+            raw_motion.kind = "static".into();
+        }
+        let motion = motion::motion(&motion_key, &raw_motion, Role::Robot)?;
         motion::inside(&motion_key, &motion, run.steps, &grid)?;
-        robots.push(RobotSpec { sensor, motion });
+        robots.push(RobotSpec { sensor, motion, planned });
     }
 
     let targets_key = top.field("targets");
@@ -66,6 +76,23 @@ pub(crate) fn scenario(
         let model = motion::model(&key.field("model"), t.model.as_ref(), &path, run.steps)?;
         targets.push(TargetSpec { motion: path, model });
     }
+
+    let planning = match &raw.planning {
+        None => None,
+        Some(p) => {
+            let models: Vec<_> = targets.iter().map(|t| t.model).collect();
+            Some(planning::planning(&top.field("planning"), p, &estimators, &models)?)
+        }
+    };
+    check_planned(&robots_key, &top.field("planning"), &robots, planning.as_ref())?;
+    let obstacles_key = top.field("obstacles");
+    check_count(&obstacles_key, raw.obstacles.len(), protocol::validate::MAX_OBSTACLES, "obstacles")?;
+    let obstacles = raw
+        .obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| planning::obstacle(&obstacles_key.index(i), o, run.steps, &grid))
+        .collect::<Checked<Vec<_>>>()?;
 
     let team = Team {
         n: robots.len(),
@@ -95,7 +122,39 @@ pub(crate) fn scenario(
         actions,
         pdf_steps,
         prior,
+        planning,
+        obstacles,
     })
+}
+
+/// Planned robots need `[planning]` and the sensor their planner is made
+/// for; `[planning]` needs a planned robot.
+fn check_planned(robots_key: &Key, planning_key: &Key, robots: &[RobotSpec], planning: Option<&Planning>) -> Checked<()> {
+    let Some(planning) = planning else {
+        return match robots.iter().position(|r| r.planned) {
+            Some(i) => Err(robots_key.index(i).field("motion").field("kind").problem("\"planned\" needs a [planning] table")),
+            None => Ok(()),
+        };
+    };
+    if !robots.iter().any(|r| r.planned) {
+        return Err(planning_key.problem("is set, but no robot has motion.kind = \"planned\""));
+    }
+    for (i, r) in robots.iter().enumerate().filter(|(_, r)| r.planned) {
+        let key = robots_key.index(i).field("sensor").field("kind");
+        match (&planning.planner, r.sensor.model) {
+            (PlannerSpec::Tracking(_), SensorModel::LinearFov { .. }) => {
+                if r.sensor.domain.max_range.is_none() || r.sensor.domain.fov.is_none() {
+                    return Err(robots_key.index(i).field("sensor").problem(
+                        "the tracking planner needs a sector domain: set max_range and fov",
+                    ));
+                }
+            }
+            (PlannerSpec::Search(_), SensorModel::Binary { .. }) => {}
+            (PlannerSpec::Tracking(_), _) => return Err(key.problem("the tracking planner needs a \"linear_fov\" sensor")),
+            (PlannerSpec::Search(_), _) => return Err(key.problem("the search planner needs a \"binary\" sensor")),
+        }
+    }
+    Ok(())
 }
 
 /// Names end up in folder names and reports: keep them to safe
@@ -225,12 +284,7 @@ fn estimation(
             kinds
         }
     };
-    let prior = match raw.and_then(|r| r.prior.as_deref()) {
-        None | Some("uniform") => Prior::Uniform,
-        Some(other) => {
-            return Err(check::unknown(&key.field("prior"), "prior", other, &["uniform"]))
-        }
-    };
+    let prior = planning::prior(&key.field("prior"), raw.and_then(|r| r.prior.as_ref()))?;
     let fifo = match raw.and_then(|r| r.fifo.as_ref()) {
         None => FifoOptions::default(),
         Some(_) if !estimators.iter().any(EstimatorKind::is_fifo) => {

@@ -3,6 +3,7 @@
 //! short by a crash still parses up to its last complete step.
 
 pub mod npy;
+pub mod planning;
 
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};

@@ -1,8 +1,10 @@
-//! The simulated world: the ground truth of every step. Robots and targets
-//! follow scripted [`Motion`]s, so the state of step `k` is a pure function
-//! of `k` (no RNG, no history): a run can be re-simulated exactly.
+//! The simulated world: the ground truth of every step. Targets, obstacles
+//! and scripted robots follow [`Motion`]s, so their state at step `k` is a
+//! pure function of `k`; a planned robot is wherever its last accepted move
+//! took it ([`World::drive`]).
 
 mod motion;
+pub mod obstacle;
 
 use protocol::{Pose, Step, Vec2};
 
@@ -18,6 +20,8 @@ pub struct WorldState {
     pub robots: Vec<Pose>,
     /// Target `t`'s position (`truth.csv`).
     pub targets: Vec<Vec2>,
+    /// Obstacle `o`'s centre (`obstacles.csv`).
+    pub obstacles: Vec<Vec2>,
 }
 
 /// Every robot's and target's path.
@@ -25,6 +29,9 @@ pub struct WorldState {
 pub struct World {
     robots: Vec<Motion>,
     targets: Vec<Motion>,
+    obstacles: Vec<Motion>,
+    /// The current pose of each planned robot (`None`: scripted).
+    planned: Vec<Option<Pose>>,
 }
 
 impl World {
@@ -32,7 +39,21 @@ impl World {
         Self {
             robots: scenario.robots.iter().map(|r| r.motion).collect(),
             targets: scenario.targets.iter().map(|t| t.motion).collect(),
+            obstacles: scenario.obstacles.iter().map(|o| o.motion).collect(),
+            planned: scenario.robots.iter().map(|r| r.planned.then(|| r.motion.pose_at(1))).collect(),
         }
+    }
+
+    /// Moves planned robot `i` to `pose` for the steps after this one.
+    /// Scripted robots ignore it.
+    pub fn drive(&mut self, i: usize, pose: Pose) {
+        if let Some(Some(current)) = self.planned.get_mut(i) {
+            *current = pose;
+        }
+    }
+
+    pub fn is_planned(&self, i: usize) -> bool {
+        matches!(self.planned.get(i), Some(Some(_)))
     }
 
     pub fn n_robots(&self) -> usize {
@@ -48,7 +69,7 @@ impl World {
     /// # Panics
     /// If `i` is not a robot of the scenario.
     pub fn robot_pose(&self, i: usize, step: Step) -> Pose {
-        self.robots[i].pose_at(step)
+        self.planned[i].unwrap_or_else(|| self.robots[i].pose_at(step))
     }
 
     /// Target `t`'s position at `step`.
@@ -63,8 +84,9 @@ impl World {
     pub fn state(&self, step: Step) -> WorldState {
         WorldState {
             step,
-            robots: self.robots.iter().map(|m| m.pose_at(step)).collect(),
+            robots: (0..self.robots.len()).map(|i| self.robot_pose(i, step)).collect(),
             targets: self.targets.iter().map(|m| m.position_at(step)).collect(),
+            obstacles: self.obstacles.iter().map(|m| m.position_at(step)).collect(),
         }
     }
 }

@@ -1,0 +1,222 @@
+//! `[planning]` (how robots with `motion.kind = "planned"` move and plan),
+//! `[[obstacles]]`, and the mixture prior. Defaults are the dissertation's
+//! (section 4.2.4 for the robot, 4.3 for the search).
+
+use protocol::orchestrator_to_agent::{EstimatorKind, TargetModel};
+use protocol::planning::{
+    Components, KalmanSpec, ObstacleShape, PlannerSpec, Prior, PriorComponent, RobotLimits, RobotModel, SearchSpec,
+    SqpOptions, TrackingSpec,
+};
+use protocol::{GridSpec, Step};
+
+use super::check::{self, Checked};
+use super::key::Key;
+use super::motion::{self, Role};
+use super::raw::{RawComponents, RawKalman, RawObstacle, RawPlanning, RawPrior, RawSqp};
+use crate::scenario::{Obstacle, Planning};
+
+const PLANNERS: [&str; 2] = ["tracking", "search"];
+const MODELS: [&str; 2] = ["unicycle", "simple_unicycle"];
+/// Longest horizon: Planner B's closed form sums over 2^H subsets.
+pub const MAX_HORIZON: i64 = 12;
+/// Most mixture components Planner B fits.
+pub const MAX_COMPONENTS: i64 = 8;
+
+pub(crate) fn planning(
+    key: &Key,
+    raw: &RawPlanning,
+    estimators: &[EstimatorKind],
+    targets: &[TargetModel],
+) -> Checked<Planning> {
+    let kind = raw.planner.as_str();
+    let what = "planner";
+    let common = ["model", "dt", "speed", "accel", "omega_max", "horizon", "w1", "w2", "sqp"];
+    let own: &[&str] = match kind {
+        "tracking" => &["alpha1", "alpha2", "kalman"],
+        "search" => &["w3", "pnd_threshold", "safe_distance", "components", "max_components", "stop_cov_norm", "estimator"],
+        _ => return Err(check::unknown(&key.field("planner"), what, kind, &PLANNERS)),
+    };
+    let takes: Vec<&str> = common.iter().chain(own).copied().collect();
+    check::only(
+        key,
+        what,
+        kind,
+        &[
+            ("w3", raw.w3.is_some()),
+            ("alpha1", raw.alpha1.is_some()),
+            ("alpha2", raw.alpha2.is_some()),
+            ("kalman", raw.kalman.is_some()),
+            ("pnd_threshold", raw.pnd_threshold.is_some()),
+            ("safe_distance", raw.safe_distance.is_some()),
+            ("components", raw.components.is_some()),
+            ("max_components", raw.max_components.is_some()),
+            ("stop_cov_norm", raw.stop_cov_norm.is_some()),
+            ("estimator", raw.estimator.is_some()),
+        ],
+        &takes,
+    )?;
+    let k = |name: &str| key.field(name);
+    let model = match raw.model.as_deref() {
+        None if kind == "tracking" => RobotModel::Unicycle,
+        None => RobotModel::SimpleUnicycle,
+        Some("unicycle") => RobotModel::Unicycle,
+        Some("simple_unicycle") => RobotModel::SimpleUnicycle,
+        Some(other) => return Err(check::unknown(&k("model"), "robot model", other, &MODELS)),
+    };
+    let dt = raw.dt.map_or(Ok(0.5), |v| check::positive(&k("dt"), v))?;
+    let limits = limits(key, raw)?;
+    let horizon = raw.horizon.map_or(Ok(if kind == "tracking" { 10 } else { 4 }), |h| check::int_in(&k("horizon"), h, 1, MAX_HORIZON))?;
+    let horizon = u32::try_from(horizon).unwrap_or(1);
+    let weight = |name: &str, v: Option<f64>, default: f64| v.map_or(Ok(default), |w| check::non_negative(&k(name), w));
+    let sqp = sqp(&k("sqp"), raw.sqp.as_ref())?;
+    let planner = if kind == "tracking" {
+        let kalman_key = k("kalman");
+        let kalman = check::need(key, "kalman", what, kind, raw.kalman.as_ref())?;
+        let target = targets.first().copied().unwrap_or(TargetModel::STATIC);
+        PlannerSpec::Tracking(TrackingSpec {
+            horizon,
+            w1: weight("w1", raw.w1, 1.0)?,
+            w2: weight("w2", raw.w2, 0.1)?,
+            alpha1: raw.alpha1.map_or(Ok(1.0), |a| check::positive(&k("alpha1"), a))?,
+            alpha2: raw.alpha2.map_or(Ok(10.0), |a| check::positive(&k("alpha2"), a))?,
+            kalman: kalman_spec(&kalman_key, kalman, &target)?,
+        })
+    } else {
+        let estimator = match raw.estimator.as_deref() {
+            None => *estimators.first().unwrap_or(&EstimatorKind::Fifo),
+            Some(name) => {
+                let known: Vec<&str> = estimators.iter().map(EstimatorKind::name).collect();
+                match EstimatorKind::from_name(name) {
+                    Some(e) if estimators.contains(&e) && e != EstimatorKind::Cbdf => e,
+                    _ => return Err(check::unknown(&k("estimator"), "estimator of this scenario (not cbdf)", name, &known)),
+                }
+            }
+        };
+        if estimator == EstimatorKind::Cbdf {
+            return Err(k("estimator").problem("the search plans on a LIFO or FIFO posterior; list one in [estimation]"));
+        }
+        let max = raw.max_components.map_or(Ok(4), |m| check::int_in(&k("max_components"), m, 1, MAX_COMPONENTS))?;
+        let max = u32::try_from(max).unwrap_or(1);
+        let components = match &raw.components {
+            None => Components::Auto { max },
+            Some(RawComponents::Name(n)) if n == "auto" => Components::Auto { max },
+            Some(RawComponents::Name(n)) => {
+                return Err(k("components").problem(format!("must be a number of components or \"auto\", got \"{n}\"")))
+            }
+            Some(RawComponents::Count(n)) => {
+                Components::Fixed(u32::try_from(check::int_in(&k("components"), *n, 1, MAX_COMPONENTS)?).unwrap_or(1))
+            }
+        };
+        PlannerSpec::Search(SearchSpec {
+            horizon,
+            w1: weight("w1", raw.w1, 1.0)?,
+            w2: weight("w2", raw.w2, 0.01)?,
+            w3: weight("w3", raw.w3, 0.05)?,
+            pnd_threshold: raw.pnd_threshold.map_or(Ok(0.9), |p| check::probability(&k("pnd_threshold"), p))?,
+            safe_distance: raw.safe_distance.map_or(Ok(1.0), |d| check::non_negative(&k("safe_distance"), d))?,
+            components,
+            stop_cov_norm: raw.stop_cov_norm.map_or(Ok(1.0), |c| check::positive(&k("stop_cov_norm"), c))?,
+            estimator,
+        })
+    };
+    Ok(Planning { model, limits, dt, planner, sqp })
+}
+
+fn limits(key: &Key, raw: &RawPlanning) -> Checked<RobotLimits> {
+    let d = RobotLimits::default();
+    let interval = |name: &str, v: Option<[f64; 2]>, default: [f64; 2]| -> Checked<[f64; 2]> {
+        let [lo, hi] = v.unwrap_or(default);
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(key.field(name).problem(format!("must be [low, high] with low <= high, got [{lo}, {hi}]")));
+        }
+        Ok([lo, hi])
+    };
+    let [v_min, v_max] = interval("speed", raw.speed, [d.v_min, d.v_max])?;
+    if v_min < 0.0 || v_max <= 0.0 {
+        return Err(key.field("speed").problem(format!("must have low >= 0 and high > 0, got [{v_min}, {v_max}]")));
+    }
+    let [a_min, a_max] = interval("accel", raw.accel, [d.a_min, d.a_max])?;
+    let omega_max = raw.omega_max.map_or(Ok(d.omega_max), |w| check::positive(&key.field("omega_max"), w))?;
+    Ok(RobotLimits { v_min, v_max, a_min, a_max, omega_max })
+}
+
+fn sqp(key: &Key, raw: Option<&RawSqp>) -> Checked<SqpOptions> {
+    let d = SqpOptions::default();
+    let Some(raw) = raw else { return Ok(d) };
+    let count = |name: &str, v: Option<i64>, default: u32, lo: i64| -> Checked<u32> {
+        v.map_or(Ok(default), |n| check::int_in(&key.field(name), n, lo, 10_000).map(|n| u32::try_from(n).unwrap_or(default)))
+    };
+    Ok(SqpOptions {
+        max_iterations: count("max_iterations", raw.max_iterations, d.max_iterations, 1)?,
+        tolerance: raw.tolerance.map_or(Ok(d.tolerance), |t| check::positive(&key.field("tolerance"), t))?,
+        time_limit_ms: count("time_limit_ms", raw.time_limit_ms, d.time_limit_ms, 0)?,
+    })
+}
+
+fn kalman_spec(key: &Key, raw: &RawKalman, target: &TargetModel) -> Checked<KalmanSpec> {
+    let identity = [1.0, 0.0, 0.0, 1.0];
+    let a = raw.a.unwrap_or(identity);
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(key.field("a").problem("must hold finite numbers"));
+    }
+    let q_default = target.sigma.powi(2).max(1e-6);
+    Ok(KalmanSpec {
+        a,
+        bu: raw.bu.map_or(Ok(target.drift), |b| check::point(&key.field("bu"), b))?,
+        q: check::covariance(&key.field("q"), raw.q.unwrap_or([q_default, 0.0, 0.0, q_default]))?,
+        mean: check::point(&key.field("mean"), raw.mean)?,
+        cov: check::covariance(&key.field("cov"), raw.cov)?,
+    })
+}
+
+pub(crate) fn obstacle(key: &Key, raw: &RawObstacle, steps: Step, grid: &GridSpec) -> Checked<Obstacle> {
+    let kind = raw.shape.as_str();
+    let what = "obstacle shape";
+    let takes: &[&str] = match kind {
+        "circle" => &["radius"],
+        "rectangle" => &["size"],
+        _ => return Err(check::unknown(&key.field("shape"), what, kind, &["circle", "rectangle"])),
+    };
+    check::only(key, what, kind, &[("radius", raw.radius.is_some()), ("size", raw.size.is_some())], takes)?;
+    let shape = if kind == "circle" {
+        ObstacleShape::Circle { radius: check::positive(&key.field("radius"), check::need(key, "radius", what, kind, raw.radius)?)? }
+    } else {
+        let [w, h] = check::need(key, "size", what, kind, raw.size)?;
+        if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+            return Err(key.field("size").problem(format!("must be [width, height], both > 0, got [{w}, {h}]")));
+        }
+        ObstacleShape::Rectangle { width: w, height: h }
+    };
+    let motion_key = key.field("motion");
+    let path = motion::motion(&motion_key, &raw.motion, Role::Target)?;
+    motion::inside(&motion_key, &path, steps, grid)?;
+    Ok(Obstacle { shape, motion: path })
+}
+
+pub(crate) fn prior(key: &Key, raw: Option<&RawPrior>) -> Checked<Prior> {
+    match raw {
+        None => Ok(Prior::Uniform),
+        Some(RawPrior::Name(n)) if n == "uniform" => Ok(Prior::Uniform),
+        Some(RawPrior::Name(n)) => Err(check::unknown(key, "prior", n, &["uniform", "{ mixture = [...] }"])),
+        Some(RawPrior::Mixture(m)) => {
+            let list = key.field("mixture");
+            if m.mixture.is_empty() {
+                return Err(list.problem("must list at least one component { weight, mean, cov }"));
+            }
+            let mut components = Vec::with_capacity(m.mixture.len());
+            for (i, c) in m.mixture.iter().enumerate() {
+                let k = list.index(i);
+                components.push(PriorComponent {
+                    weight: check::positive(&k.field("weight"), c.weight)?,
+                    mean: check::point(&k.field("mean"), c.mean)?,
+                    cov: check::covariance(&k.field("cov"), c.cov)?,
+                });
+            }
+            let total: f64 = components.iter().map(|c| c.weight).sum();
+            for c in &mut components {
+                c.weight /= total;
+            }
+            Ok(Prior::Mixture(components))
+        }
+    }
+}
