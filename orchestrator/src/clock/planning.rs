@@ -9,7 +9,10 @@ use protocol::{AgentId, Pose, Step};
 use serde_json::json;
 
 use super::{Clock, ClockError};
+use protocol::planning::{PlanReport, PlannerSpec};
+
 use crate::record::planning::PlanRow;
+use crate::score::planning::Observed;
 use crate::world::obstacle::clearance;
 use crate::world::WorldState;
 
@@ -48,6 +51,8 @@ impl Clock<'_> {
             if let Some(plans) = self.plans.as_mut() {
                 plans.plan(&PlanRow { step: k, agent, planner: name, plan, clearance: nearest, detected })?;
             }
+            let error = planner_error(&planning.planner, report, plan, state);
+            self.score.plans.observe(agent, &Observed { step: k, plan, detected, clearance: nearest, error });
             if let Some(d) = nearest.filter(|&d| d < 0.0) {
                 self.record.event(k, "collision", json!({ "agent": agent, "clearance": d }))?;
             }
@@ -77,5 +82,17 @@ impl Clock<'_> {
             return Err(format!("moved {moved} m in one step, more than v_max * dt = {reach} m"));
         }
         Ok(())
+    }
+}
+
+/// The error of the estimate the planner used: the Kalman mean (Planner A)
+/// or the MAP of the posterior it plans on (Planner B), for target 0.
+fn planner_error(planner: &PlannerSpec, report: &Report, plan: &PlanReport, state: &WorldState) -> Option<f64> {
+    let truth = *state.targets.first()?;
+    match planner {
+        PlannerSpec::Tracking(_) => plan.kalman.map(|k| k.mean.dist(truth)),
+        PlannerSpec::Search(s) => {
+            report.estimates.iter().find(|e| e.estimator == s.estimator && e.target == 0).map(|e| e.map.dist(truth))
+        }
     }
 }

@@ -8,6 +8,8 @@ use protocol::agent_to_orchestrator::{Estimate, Inbox, Report};
 use protocol::{AgentId, Step};
 use serde_json::{json, Value};
 
+pub mod planning;
+
 use crate::links::{fjsc, LinkSet};
 use crate::record::{CF, CF_AGENT};
 use crate::scenario::Scenario;
@@ -42,6 +44,8 @@ pub struct Scoreboard {
     inbox: Inbox,
     /// The link set of every step, for the connectivity figures.
     links: Vec<LinkSet>,
+    /// Planned robots' measures.
+    pub plans: planning::PlanScores,
 }
 
 fn mean_error_entropy<'a>(estimates: impl Iterator<Item = &'a Estimate>, state: &WorldState) -> (f64, f64) {
@@ -149,7 +153,7 @@ impl Scoreboard {
             .iter()
             .map(|l| json!({ "agent": l.agent, "step": l.step, "code": l.code, "signal": l.signal }))
             .collect();
-        json!({
+        let mut v = json!({
             "estimators": estimators,
             "wall_time_s": wall_time_s,
             "steps_completed": steps_completed,
@@ -166,7 +170,11 @@ impl Scoreboard {
                 "dropped_link_down": self.inbox.link_down,
                 "rejected": self.inbox.rejected(),
             },
-        })
+        });
+        if !self.plans.is_empty() {
+            v["planning"] = self.plans.summary();
+        }
+        v
     }
 
     /// The table printed at the end of a run.
@@ -202,6 +210,7 @@ impl Scoreboard {
             };
             let _ = writeln!(out, "agent {} lost at step {} ({how})", l.agent, l.step);
         }
+        out.push_str(&self.plans.table());
         out
     }
 }

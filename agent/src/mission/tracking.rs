@@ -1,0 +1,72 @@
+//! Planner A's side of a mission: the Kalman filter with intermittent
+//! measurements (Eq. 4.3) on the robot's own linear readings, and the MPC.
+
+use nalgebra::{Matrix2, Vector2};
+use protocol::agent_to_agent::TargetReading;
+use protocol::planning::{KalmanState, SqpOptions, TrackingSpec};
+use protocol::sensor::{Reading, SensorDomain};
+use protocol::Vec2;
+
+use super::{Decided, Extra};
+use crate::planner::kalman::{Kf, KfModel};
+use crate::planner::tracking::{TrackingParams, TrackingPlanner};
+use crate::planner::{Robot, RobotState};
+
+pub(super) struct Tracking {
+    planner: TrackingPlanner,
+    kf: Kf,
+    model: KfModel,
+    /// Whether the filter has run a step (the first has no prediction).
+    started: bool,
+}
+
+fn matrix([a, b, c, d]: [f64; 4]) -> Matrix2<f64> {
+    Matrix2::new(a, b, c, d)
+}
+
+impl Tracking {
+    pub(super) fn new(robot: Robot, spec: &TrackingSpec, sqp: &SqpOptions, cov: [f64; 4], domain: &SensorDomain) -> Self {
+        let k = spec.kalman;
+        let defaults = TrackingParams::default();
+        let params = TrackingParams {
+            horizon: usize::try_from(spec.horizon).unwrap_or(defaults.horizon),
+            w1: spec.w1,
+            w2: spec.w2,
+            alpha1: spec.alpha1,
+            alpha2: spec.alpha2,
+            range: domain.max_range.unwrap_or(defaults.range),
+            half_angle: domain.fov.map_or(defaults.half_angle, |f| f / 2.0),
+            sqp: super::sqp(sqp),
+            ..defaults
+        };
+        Self {
+            planner: TrackingPlanner::new(robot, params),
+            kf: Kf { mean: Vector2::new(k.mean.x, k.mean.y), cov: matrix(k.cov) },
+            model: KfModel {
+                a: matrix(k.a),
+                bu: Vector2::new(k.bu.x, k.bu.y),
+                q: matrix(k.q),
+                c: Matrix2::identity(),
+                r: matrix(cov),
+            },
+            started: false,
+        }
+    }
+
+    /// Filters the first target's reading of this step, then plans.
+    pub(super) fn step(&mut self, state: &RobotState, readings: &[TargetReading]) -> Decided {
+        if self.started {
+            self.kf.predict(&self.model);
+        }
+        self.started = true;
+        let z = readings.iter().find(|r| r.target == 0).and_then(|r| match r.reading {
+            Reading::Planar(v) => Some(Vector2::new(v.x, v.y)),
+            _ => None,
+        });
+        self.kf.update(&self.model, z);
+        let plan = self.planner.plan(state, &self.kf, &self.model);
+        let c = self.kf.cov;
+        let kalman = KalmanState { mean: Vec2::new(self.kf.mean.x, self.kf.mean.y), cov: [c[(0, 0)], c[(0, 1)], c[(1, 0)], c[(1, 1)]] };
+        Decided { plan, extra: Extra { kalman: Some(kalman), ..Extra::default() } }
+    }
+}
