@@ -11,6 +11,7 @@ pub mod dbf;
 pub mod estimator;
 pub mod filter;
 pub mod inbox;
+pub mod planner;
 pub mod process;
 pub mod rounds;
 pub mod runtime;

@@ -1,0 +1,54 @@
+//! MPC planners of chapter 4: Planner A tracks a target seen through a
+//! sector-shaped field of view (section 4.2), Planner B searches for a
+//! static target with a binary sensor among obstacles (section 4.3). Both
+//! are single-shooting SQP over the input sequence with Clarabel QPs.
+//! Pure library: the runtime calls `plan` once per step.
+
+pub mod fov;
+pub mod kalman;
+pub mod kinematics;
+pub mod qp;
+pub mod sqp;
+pub mod tracking;
+mod warm;
+
+use std::time::Duration;
+
+pub use kinematics::{Field, Limits, Model, Robot, RobotState};
+pub use sqp::{SqpOptions, SqpStatus};
+
+/// Why a planner did not use the optimiser's answer.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FallbackReason {
+    /// A QP subproblem failed (its error carries the solver status).
+    QpFailed(qp::QpError),
+    /// Iteration limit reached without improving on the warm start.
+    MaxIterationsNoProgress,
+    TimeLimit,
+    /// A belief, state or objective value was not finite.
+    NonFinite,
+    /// The start state violates a barrier (an obstacle is too close).
+    InfeasibleStart,
+    /// The returned plan violates the state constraints beyond tolerance.
+    ConstraintViolation,
+}
+
+/// Result of a planning step or the fallback taken instead.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    Solved,
+    Fallback(FallbackReason),
+}
+
+/// What the runtime applies (`input`) and reports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub input: [f64; 2],
+    /// Planned states k+1..k+H (re-simulated with `Robot::step`).
+    pub states: Vec<RobotState>,
+    pub objective: f64,
+    pub outcome: Outcome,
+    pub iterations: u32,
+    /// Wall time of the solve, for reporting only.
+    pub solve_time: Duration,
+}

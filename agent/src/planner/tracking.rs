@@ -1,0 +1,181 @@
+//! Planner A (section 4.2): MPC for searching and tracking a moving target
+//! with a linear sensor whose measurements arrive only inside a sector.
+//! Objective Eq. 4.4: `sum_i w1 tr(P_{k+i|k}) + w2 |x_hat_{k+i|k} - p_{k+i}|^2`
+//! with the covariance recursion of Eq. 4.3 under the smooth arrival
+//! weight of Eq. 4.5, and the target mean predicted without noise. Two
+//! sequential solves: range factor only, then the full weight with the
+//! bearings taken from the first solve's trajectory.
+
+use std::time::Instant;
+
+use nalgebra::{Matrix2, Vector2};
+
+use super::fov::Smooth;
+use super::kalman::{Kf, KfModel};
+use super::kinematics::{Robot, RobotState};
+use super::sqp::{self, Problem, SqpOptions};
+use super::warm::{self, Warm};
+use super::{FallbackReason, Outcome, Plan};
+
+/// Weights and shape parameters of Planner A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackingParams {
+    pub horizon: usize,
+    pub w1: f64,
+    pub w2: f64,
+    pub alpha1: f64,
+    pub alpha2: f64,
+    pub range: f64,
+    pub half_angle: f64,
+    /// The w2 term measures the target's distance to the point this far
+    /// ahead of the robot (the middle of the sector) rather than to the
+    /// robot itself. With 0 it is Eq. 4.4 literally, whose optimum sits on
+    /// top of the estimate where any estimation error puts the target
+    /// behind the sensor; a point ahead gives a stand-off that keeps it
+    /// in the sector.
+    pub lookahead: f64,
+    /// Options of each of the two sequential solves.
+    pub sqp: SqpOptions,
+}
+
+impl Default for TrackingParams {
+    fn default() -> Self {
+        Self {
+            horizon: 10,
+            w1: 1.0,
+            w2: 0.02,
+            alpha1: 0.05,
+            alpha2: 10.0,
+            range: 5.0,
+            half_angle: std::f64::consts::FRAC_PI_6,
+            lookahead: 2.5,
+            sqp: SqpOptions::default(),
+        }
+    }
+}
+
+/// Eq. 4.4 for one of the two sequential steps.
+struct Objective<'a> {
+    robot: &'a Robot,
+    start: RobotState,
+    kf: &'a Kf,
+    model: &'a KfModel,
+    params: &'a TrackingParams,
+    /// `None`: first step (range factor only); `Some`: bearings per step.
+    bearings: Option<&'a [f64]>,
+}
+
+impl Objective<'_> {
+    fn smooth(&self) -> Smooth {
+        Smooth { alpha1: self.params.alpha1, alpha2: self.params.alpha2, half_angle: self.params.half_angle }
+    }
+}
+
+impl Problem for Objective<'_> {
+    fn objective(&self, u: &[f64]) -> f64 {
+        let w = self.smooth();
+        let (mut s, mut mean, mut p) = (self.start, self.kf.mean, self.kf.cov);
+        let mut cost = 0.0;
+        for (i, ui) in u.chunks_exact(2).enumerate() {
+            s = self.robot.step_raw(&s, [ui[0], ui[1]]);
+            let pos = Vector2::new(s.x, s.y);
+            mean = self.model.a * mean + self.model.bu;
+            p = self.model.predict_cov(&p);
+            let gamma = match self.bearings {
+                None => w.range_factor(pos, mean),
+                Some(b) => w.full(pos, s.theta, mean, b[i]),
+            };
+            p = self.model.update_cov(&p, gamma);
+            let aim = pos + Vector2::new(s.theta.cos(), s.theta.sin()) * self.params.lookahead;
+            cost += self.params.w1 * p.trace() + self.params.w2 * (mean - aim).norm_squared();
+        }
+        cost
+    }
+
+    fn constraints(&self, u: &[f64], c: &mut Vec<f64>) {
+        let mut states = Vec::with_capacity(u.len() / 2);
+        self.robot.rollout_raw(&self.start, u, &mut states);
+        self.robot.state_constraints(&states, c);
+    }
+}
+
+/// Planner A with its warm start and fallback count.
+pub struct TrackingPlanner {
+    robot: Robot,
+    params: TrackingParams,
+    warm: Warm,
+}
+
+impl TrackingPlanner {
+    pub fn new(robot: Robot, params: TrackingParams) -> Self {
+        let warm = Warm::new(&robot, params.horizon.max(1));
+        Self { robot, params, warm }
+    }
+
+    /// Number of steps that fell back instead of using a solve.
+    pub fn fallbacks(&self) -> u64 {
+        self.warm.fallbacks
+    }
+
+    pub fn params(&self) -> &TrackingParams {
+        &self.params
+    }
+
+    /// One MPC step from `state` on the belief `kf` under `model`.
+    pub fn plan(&mut self, state: &RobotState, kf: &Kf, model: &KfModel) -> Plan {
+        let t0 = Instant::now();
+        let start = self.warm.start(&self.robot, state);
+        let belief_ok = kf.mean.iter().chain(kf.cov.iter()).all(|v| v.is_finite())
+            && model_finite(model)
+            && [state.x, state.y, state.theta, state.v].iter().all(|v| v.is_finite());
+        if !belief_ok {
+            return self.warm.fallback(&self.robot, state, FallbackReason::NonFinite, t0);
+        }
+        let (lo, hi) = warm::bounds(&self.robot, start.len());
+        let mut first = Objective { robot: &self.robot, start: *state, kf, model, params: &self.params, bearings: None };
+        let r1 = sqp::solve(&first, &lo, &hi, &start, &self.params.sqp);
+        if let Err(reason) = warm::accept(&r1) {
+            return self.warm.fallback(&self.robot, state, reason, t0);
+        }
+        let bearings = reference_bearings(&self.robot, state, &r1.inputs, kf, model);
+        first.bearings = Some(&bearings);
+        let r2 = sqp::solve(&first, &lo, &hi, &r1.inputs, &self.params.sqp);
+        match warm::accept(&r2) {
+            Ok(()) => {
+                let iterations = r1.iterations + r2.iterations;
+                self.warm.solved(&self.robot, state, r2.inputs, r2.objective, iterations, t0)
+            }
+            Err(reason) => self.warm.fallback(&self.robot, state, reason, t0),
+        }
+    }
+}
+
+fn model_finite(m: &KfModel) -> bool {
+    let mats: [&Matrix2<f64>; 4] = [&m.a, &m.q, &m.c, &m.r];
+    mats.iter().all(|x| x.iter().all(|v| v.is_finite())) && m.bu.iter().all(|v| v.is_finite())
+}
+
+/// Direction from each planned position of the first step to the target
+/// mean predicted for that step.
+fn reference_bearings(robot: &Robot, state: &RobotState, u: &[f64], kf: &Kf, model: &KfModel) -> Vec<f64> {
+    let mut states = Vec::new();
+    robot.rollout_raw(state, u, &mut states);
+    let mut mean = kf.mean;
+    states
+        .iter()
+        .map(|s| {
+            mean = model.a * mean + model.bu;
+            (mean.y - s.y).atan2(mean.x - s.x)
+        })
+        .collect()
+}
+
+impl Outcome {
+    pub fn is_solved(&self) -> bool {
+        matches!(self, Outcome::Solved)
+    }
+}
+
+#[cfg(test)]
+#[path = "tracking_tests.rs"]
+mod tests;
