@@ -5,8 +5,10 @@
 //! Pure library: the runtime calls `plan` once per step.
 
 pub mod fov;
+pub mod gmm;
 pub mod kalman;
 pub mod kinematics;
+pub mod pnd;
 pub mod qp;
 pub mod sqp;
 pub mod tracking;
