@@ -4,12 +4,14 @@
 //! are single-shooting SQP over the input sequence with Clarabel QPs.
 //! Pure library: the runtime calls `plan` once per step.
 
+pub mod barrier;
 pub mod fov;
 pub mod gmm;
 pub mod kalman;
 pub mod kinematics;
 pub mod pnd;
 pub mod qp;
+pub mod search;
 pub mod sqp;
 pub mod tracking;
 mod warm;

@@ -96,6 +96,7 @@ fn plan_respects_bounds_and_matches_resimulation() {
     assert!(u.iter().zip(lo.iter().zip(&hi)).all(|(v, (l, h))| l <= v && v <= h), "input box holds exactly");
     let mut raw = Vec::new();
     robot.rollout_raw(&state, &u, &mut raw);
+    assert_eq!(robot.rollout(&state, &u), plan.states, "re-simulation matches exactly");
     for (a, b) in raw.iter().zip(&plan.states) {
         assert!((a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9 && (a.v - b.v).abs() < 1e-9);
         assert!(a.v <= robot.limits.v_max + warm::FEASIBILITY_TOL && a.v >= -warm::FEASIBILITY_TOL);
