@@ -4,6 +4,8 @@
 //! The estimation layers (`sensor`, `filter`, `dbf`) never see the topology
 //! or the truth: they see readings and what arrived. `inbox` is where the
 //! link set is enforced; `runtime` is the step loop; `transport` moves bytes.
+//! `planner` holds the MPC planners of chapter 4 as a pure library;
+//! `mission` runs one on the robot's own belief every step.
 
 pub mod belief;
 pub mod consensus;
@@ -11,6 +13,7 @@ pub mod dbf;
 pub mod estimator;
 pub mod filter;
 pub mod inbox;
+pub mod mission;
 pub mod planner;
 pub mod process;
 pub mod rounds;

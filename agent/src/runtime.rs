@@ -17,6 +17,7 @@ use crate::rounds;
 use crate::estimator::{self, Estimator};
 use crate::filter::grid::Grid;
 use crate::inbox;
+use crate::mission::Mission;
 use crate::sensor;
 use crate::transport::{Transport, TransportError, Wake};
 
@@ -44,6 +45,8 @@ pub struct Agent {
     consensus: Option<Cbdf>,
     /// Messages that arrived early, for the next step.
     held: Vec<crate::transport::Arrival>,
+    /// The planner, for a robot that moves itself.
+    mission: Option<Mission>,
 }
 
 /// What one step produced: the message for the neighbours and the report.
@@ -63,6 +66,8 @@ pub enum AgentError {
     Id { agent: u16, n: usize },
     #[error("consensus: {0}")]
     Consensus(#[from] crate::consensus::CbdfError),
+    #[error("mission: {0}")]
+    Mission(#[from] crate::mission::MissionError),
 }
 
 /// Why a step could not be taken; the agent skips it and says so.
@@ -96,7 +101,8 @@ impl Agent {
             .collect::<Result<Vec<_>, _>>()?;
         let consensus =
             if spec.estimators.contains(&EstimatorKind::Cbdf) { Some(Cbdf::new(&spec, &grid)?) } else { None };
-        Ok(Self { spec, grid, ctx, rng, estimators, consensus, held: Vec::new() })
+        let mission = Mission::new(&spec, &grid)?;
+        Ok(Self { spec, grid, ctx, rng, estimators, consensus, held: Vec::new(), mission })
     }
 
     pub fn context(&self) -> &Context {
@@ -185,8 +191,13 @@ impl Agent {
         if estimates.iter().any(|e| e.diverged) {
             warn!(step = k, "a filter found no cell consistent with its evidence and kept its PDF");
         }
+        // Planning comes last: it uses this step's fused beliefs.
+        let plan = self.mission.as_mut().map(|m| {
+            let _span = info_span!("plan").entered();
+            m.step(tick, &readings, &self.estimators, &self.grid)
+        });
         let message = encode(&AgentMessage { header: self.header(k), payloads });
-        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan: None };
+        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan };
         Ok(StepOutput { message, report })
     }
 }

@@ -98,7 +98,7 @@ struct Decided {
 
 fn report(plan: &Plan, next: RobotState, fallbacks: u32, extra: Extra) -> PlanReport {
     PlanReport {
-        next: Pose { x: next.x, y: next.y, theta: crate::sensor::angle::wrap_angle(next.theta) },
+        next: Pose { x: next.x, y: next.y, theta: crate::sensor::wrap_angle(next.theta) },
         speed: next.v,
         input: plan.input,
         planned: plan.states.iter().map(|s| Vec2::new(s.x, s.y)).collect(),
