@@ -10,6 +10,7 @@ mod determinism;
 mod faults;
 mod fifo;
 mod lifo_product;
+mod planning;
 mod likelihood;
 mod record;
 mod report;

@@ -18,7 +18,7 @@ use crate::planner::{Outcome, Plan, Robot, RobotState};
 
 /// EM runs on at most about this many points: cells are pooled into
 /// square blocks until the grid is this coarse.
-const MAX_POINTS: usize = 2500;
+const MAX_POINTS: usize = 1000;
 
 pub(super) struct Search {
     planner: SearchPlanner,

@@ -1,0 +1,123 @@
+//! Chapter 4 end to end: every shipped planning scenario finds its target,
+//! keeps its distance from every obstacle and (tracking) keeps the target
+//! in view, measured from the record's own files; and a team that shares
+//! its readings localises the target sooner than the same team alone.
+
+use std::path::Path;
+
+use crate::common::*;
+
+/// Least fraction of steps after the first detection with the target in
+/// view, for the tracking scenarios (README: measured 93-100%).
+const MIN_IN_VIEW: f64 = 0.8;
+
+struct Planned {
+    first_detection: Option<u32>,
+    localised_at: Option<u32>,
+    in_view: f64,
+    min_clearance: Option<f64>,
+}
+
+/// Reads `plans.csv` of robot `agent` and checks every planned move stayed
+/// in the field and within one step's reach.
+fn planned(out: &Path, agent: &str) -> Planned {
+    let run = json(&out.join("run.json"));
+    let (g, p) = (&run["grid"], &run["planning"]);
+    let reach = p["speed"][1].as_f64().unwrap() * p["dt"].as_f64().unwrap() + 1e-6;
+    let plans = Csv::read(&out.join("plans.csv"));
+    let robots = Csv::read(&out.join("robots.csv"));
+    let rows: Vec<_> = plans.records().into_iter().filter(|r| r["agent"] == agent).collect();
+    assert!(!rows.is_empty(), "no plans of agent {agent}");
+    let poses: Vec<_> = robots.records().into_iter().filter(|r| r["agent"] == agent).collect();
+    let f = |s: &str| s.parse::<f64>().unwrap();
+    for (r, pose) in rows.iter().zip(&poses) {
+        assert_eq!(r["step"], pose["step"]);
+        let (x, y) = (f(r["next_x"]), f(r["next_y"]));
+        assert!(x >= g["x_min"].as_f64().unwrap() && x <= g["x_max"].as_f64().unwrap(), "left the field: {r:?}");
+        assert!(y >= g["y_min"].as_f64().unwrap() && y <= g["y_max"].as_f64().unwrap(), "left the field: {r:?}");
+        let moved = (x - f(pose["x"])).hypot(y - f(pose["y"]));
+        assert!(moved <= reach, "moved {moved} m in one step: {r:?}");
+    }
+    let first_detection = rows.iter().find(|r| r["detected"] == "1").map(|r| r["step"].parse().unwrap());
+    let localised_at = rows.iter().find(|r| r["localised"] == "1").map(|r| r["step"].parse().unwrap());
+    let after: Vec<_> = rows.iter().filter(|r| Some(r["step"].parse::<u32>().unwrap()) >= first_detection).collect();
+    let in_view = after.iter().filter(|r| r["detected"] == "1").count() as f64 / after.len().max(1) as f64;
+    let min_clearance = rows.iter().filter(|r| !r["clearance"].is_empty()).map(|r| f(r["clearance"])).reduce(f64::min);
+    Planned { first_detection, localised_at, in_view, min_clearance }
+}
+
+fn no_collisions(out: &Path) {
+    let bad: Vec<_> = events(out).into_iter().filter(|e| e["event"] == "collision" || e["event"] == "move_refused").collect();
+    assert!(bad.is_empty(), "{bad:?}");
+}
+
+#[test]
+fn tracking_finds_the_target_and_keeps_it_in_view() {
+    for config in ["track-fov.toml", "track-fov-away.toml"] {
+        let out = out_dir(&format!("planning_{config}"));
+        run(config, &out, &[]);
+        let p = planned(&out, "0");
+        let first = p.first_detection.unwrap_or_else(|| panic!("{config}: target never seen"));
+        assert!(p.in_view >= MIN_IN_VIEW, "{config}: in view {:.2} of the steps after {first}", p.in_view);
+        // The Kalman estimate ends close to the truth.
+        let plans = Csv::read(&out.join("plans.csv"));
+        let truth = Csv::read(&out.join("truth.csv"));
+        let (last, t) = (plans.records().pop().unwrap(), truth.records().pop().unwrap());
+        let f = |s: &str| s.parse::<f64>().unwrap();
+        let error = (f(last["kalman_x"]) - f(t["x"])).hypot(f(last["kalman_y"]) - f(t["y"]));
+        assert!(error < 2.0, "{config}: final Kalman error {error} m");
+        no_collisions(&out);
+    }
+}
+
+#[test]
+fn search_localises_the_target_and_never_comes_near_an_obstacle() {
+    for config in ["search-one-region.toml", "search-two-regions.toml"] {
+        let out = out_dir(&format!("planning_{config}"));
+        run(config, &out, &[]);
+        let safe = json(&out.join("run.json"))["planning"]["safe_distance"].as_f64().unwrap();
+        let p = planned(&out, "0");
+        assert!(p.first_detection.is_some(), "{config}: target never detected");
+        assert!(p.localised_at.is_some(), "{config}: never localised");
+        let closest = p.min_clearance.expect("obstacles in the scenario");
+        assert!(closest >= safe, "{config}: came within {closest} m of an obstacle (safe distance {safe} m)");
+        no_collisions(&out);
+    }
+}
+
+/// The first step at which any robot of the team has localised the target
+/// (the run's length if none did).
+fn team_localised(out: &Path, steps: u32) -> u32 {
+    let plans = Csv::read(&out.join("plans.csv"));
+    plans.records().iter().filter(|r| r["localised"] == "1").map(|r| r["step"].parse().unwrap()).min().unwrap_or(steps)
+}
+
+#[test]
+fn sharing_readings_localises_the_target_sooner() {
+    const TRIALS: u32 = 10;
+    let steps = 150;
+    let mut shared_total = 0;
+    let mut alone_total = 0;
+    for trial in 0..TRIALS {
+        // The target somewhere in one of the two regions, drawn per trial.
+        let (region, dx, dy) = (trial % 2, f64::from(trial % 3) - 1.0, f64::from((trial / 3) % 3) - 1.0);
+        let at = if region == 0 { (14.0 + 2.0 * dx, 36.0 + 2.0 * dy) } else { (36.0 + 2.0 * dx, 14.0 + 2.0 * dy) };
+        let mut localised = [0; 2];
+        for (i, name) in ["search-team4.toml", "search-team4-alone.toml"].iter().enumerate() {
+            let text = std::fs::read_to_string(config(name)).unwrap();
+            let text = text.replace("at = [37.0, 12.0]", &format!("at = [{}, {}]", at.0, at.1));
+            let out = out_dir(&format!("planning_team_{trial}_{i}"));
+            std::fs::create_dir_all(&out).unwrap();
+            let cfg = out.with_extension("toml");
+            std::fs::write(&cfg, text).unwrap();
+            run(cfg.to_str().unwrap(), &out, &["--seed", &(trial + 1).to_string()]);
+            no_collisions(&out);
+            localised[i] = team_localised(&out, steps);
+        }
+        eprintln!("trial {trial}: target at {at:?}, localised at step {} shared, {} alone", localised[0], localised[1]);
+        shared_total += localised[0];
+        alone_total += localised[1];
+    }
+    eprintln!("mean steps to localise: {} shared, {} alone", shared_total / TRIALS, alone_total / TRIALS);
+    assert!(shared_total < alone_total, "sharing: {shared_total} steps in all, alone: {alone_total}");
+}
