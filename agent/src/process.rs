@@ -9,6 +9,7 @@ use protocol::orchestrator_to_agent::AgentSpec;
 
 use crate::runtime::{self, Exit};
 use crate::transport::ports::IoxPorts;
+use crate::transport::Transport;
 
 /// Logging to stderr, filtered by `RUST_LOG` (default: warnings).
 pub fn init_tracing() {
@@ -20,8 +21,15 @@ pub fn init_tracing() {
 /// Exit codes: 0 after a shutdown or a termination signal, 3 when the
 /// orchestrator disappeared, 1 on any error (printed to stderr).
 pub fn main() -> ExitCode {
+    main_with(|_, ports| ports)
+}
+
+/// [`main`] with the agent's transport wrapped by `wrap` (given the spec):
+/// the hook for test programs that run the normal agent but misbehave on
+/// the wire (`swarm-saboteur`). The normal agent passes the ports through.
+pub fn main_with<T: Transport>(wrap: impl FnOnce(&AgentSpec, IoxPorts) -> T) -> ExitCode {
     init_tracing();
-    match run() {
+    match run(wrap) {
         Ok(Exit::Shutdown | Exit::Terminated) => ExitCode::SUCCESS,
         Ok(Exit::Orphaned) => ExitCode::from(3),
         Err(e) => {
@@ -31,11 +39,12 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn run() -> Result<Exit> {
+fn run<T: Transport>(wrap: impl FnOnce(&AgentSpec, IoxPorts) -> T) -> Result<Exit> {
     let mut bytes = Vec::new();
     std::io::stdin().read_to_end(&mut bytes).context("reading the agent spec from stdin")?;
     let spec: AgentSpec = protocol::decode(&bytes).context("decoding the agent spec")?;
-    let mut ports = IoxPorts::open(spec.swarm, spec.agent, spec.n_agents(), &spec.limits)
+    let ports = IoxPorts::open(spec.swarm, spec.agent, spec.n_agents(), &spec.limits)
         .with_context(|| format!("opening the ports of agent {}", spec.agent))?;
-    Ok(runtime::run(spec, &mut ports)?)
+    let mut transport = wrap(&spec, ports);
+    Ok(runtime::run(spec, &mut transport)?)
 }

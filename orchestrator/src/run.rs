@@ -188,7 +188,8 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     for i in 0..n {
         let Ok(id) = AgentId::try_from(i) else { break };
         let spec = encode(&scenario.agent_spec(swarm, id, limits));
-        if let Err(e) = supervisor.spawn(&program, id, spec, &log_dir, life_tx.clone()).await {
+        let robot_program = scenario.supervision.program(id, &program);
+        if let Err(e) = supervisor.spawn(robot_program, id, spec, &log_dir, life_tx.clone()).await {
             spawned = Err(e);
             break;
         }
@@ -215,7 +216,8 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             Some(request) = sup_rx.recv() => match request {
                 SupervisorRequest::Kill { agent } => supervisor.kill(agent),
                 SupervisorRequest::Restart { agent, spec } => {
-                    let input = match supervisor.spawn(&program, agent, spec, &log_dir, life_tx.clone()).await {
+                    let robot_program = scenario.supervision.program(agent, &program);
+                    let input = match supervisor.spawn(robot_program, agent, spec, &log_dir, life_tx.clone()).await {
                         Ok(pid) => ClockInput::Started { agent, pid },
                         Err(e) => ClockInput::StartFailed { agent, reason: e.to_string() },
                     };

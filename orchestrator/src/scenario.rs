@@ -112,6 +112,8 @@ pub struct Scenario {
     /// duplicates, each in `1..=steps`.
     pub pdf_steps: Vec<Step>,
     pub prior: Prior,
+    /// Restart policy and per-robot agent programs.
+    pub supervision: crate::supervise::Supervision,
 }
 
 impl Scenario {
@@ -189,12 +191,16 @@ impl Scenario {
             .iter()
             .enumerate()
             .map(|(id, r)| {
-                json!({
+                let mut agent = json!({
                     "id": id,
                     "sensor": sensor_json(&r.sensor),
                     "estimators": estimators,
                     "motion": r.motion,
-                })
+                });
+                if let Some(Some(p)) = self.supervision.programs.get(id) {
+                    agent["program"] = json!({ "path": p.path.display().to_string(), "args": p.args });
+                }
+                agent
             })
             .collect();
         let targets: Vec<Value> = self
@@ -226,6 +232,7 @@ impl Scenario {
             "network": self.network,
             "actions": actions,
             "record": { "pdf_steps": self.pdf_steps },
+            "supervision": supervision_json(&self.supervision.restart),
             "agents": agents,
             "targets": targets,
         });
@@ -233,6 +240,15 @@ impl Scenario {
             v["rate"] = rate.into();
         }
         v
+    }
+}
+
+fn supervision_json(policy: &crate::supervise::RestartPolicy) -> Value {
+    match policy {
+        crate::supervise::RestartPolicy::Never => json!({ "restart": "never" }),
+        crate::supervise::RestartPolicy::OnFailure { limit } => {
+            json!({ "restart": "on-failure", "max_restarts": limit })
+        }
     }
 }
 

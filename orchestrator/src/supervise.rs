@@ -42,7 +42,7 @@ pub enum SupervisorRequest {
 /// as `swarm`: after `cargo run --bin swarm` it may be missing, and after a
 /// partial rebuild it may be stale, speaking an older protocol; `swarm`
 /// itself always carries the agent code it was built with.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AgentProgram {
     pub path: PathBuf,
     pub args: Vec<String>,
@@ -60,6 +60,32 @@ impl AgentProgram {
             (Some(agent), Some(swarm)) if agent >= swarm => Ok(Self { path: sibling, args: vec![] }),
             _ => Ok(Self { path: me, args: vec!["agent".into()] }),
         }
+    }
+}
+
+/// What to do when an agent's process fails during the run (exits with a
+/// non-zero code or a signal, not on a `swarm ctl kill`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RestartPolicy {
+    #[default]
+    Never,
+    /// Start a new process for the robot, at most `limit` times per robot.
+    OnFailure { limit: u32 },
+}
+
+/// How the scenario's processes are run: the restart policy, and per robot
+/// another agent implementation to run instead of the normal one (`None`:
+/// the normal agent).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Supervision {
+    pub restart: RestartPolicy,
+    pub programs: Vec<Option<AgentProgram>>,
+}
+
+impl Supervision {
+    /// The program robot `agent` runs: its override, else `default`.
+    pub fn program<'a>(&'a self, agent: AgentId, default: &'a AgentProgram) -> &'a AgentProgram {
+        self.programs.get(usize::from(agent)).and_then(Option::as_ref).unwrap_or(default)
     }
 }
 

@@ -83,9 +83,17 @@ pub fn json(path: &Path) -> serde_json::Value {
 
 pub fn events(dir: &Path) -> Vec<serde_json::Value> {
     let text = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
-    text.lines()
+    complete_lines(&text)
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("events.jsonl line {l:?}: {e}")))
         .collect()
+}
+
+/// The lines of a record file that end in their newline: a file cut by a
+/// kill inside its last write may end in a torn line, which is skipped
+/// (as `orchestrator/src/report/read.rs` does); the leftovers test checks
+/// that none occurs in practice.
+pub fn complete_lines(text: &str) -> impl Iterator<Item = &str> {
+    text.split_inclusive('\n').filter(|l| l.ends_with('\n')).map(|l| l.trim_end_matches(['\n', '\r']))
 }
 
 /// A CSV of the record: header and rows as strings. Our CSVs never quote.
@@ -97,7 +105,7 @@ pub struct Csv {
 impl Csv {
     pub fn read(path: &Path) -> Csv {
         let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut lines = text.lines();
+        let mut lines = complete_lines(&text);
         let header: Vec<String> = lines.next().expect("a header row").split(',').map(str::to_owned).collect();
         let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_owned).collect()).collect();
         for (i, r) in rows.iter().enumerate() {

@@ -4,14 +4,17 @@
 mod common;
 
 mod bad_input;
+mod broken;
 mod comparison;
 mod control;
 mod determinism;
 mod faults;
 mod fifo;
+mod leftovers;
 mod lifo_product;
 mod likelihood;
 mod record;
+mod restart;
 mod report;
 mod scheduled;
 mod trials;

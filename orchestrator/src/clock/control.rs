@@ -3,7 +3,6 @@
 //! go to the supervisor at once. A refused action changes nothing.
 
 use protocol::control::{Action, ControlReply, Status};
-use protocol::encode;
 use serde_json::{json, Value};
 
 use super::{Clock, ClockError, Liveness};
@@ -64,6 +63,9 @@ impl Clock<'_> {
                 None => Err(format!("there is no agent {agent} (agents are 0..{})", n.saturating_sub(1))),
                 Some(Liveness::Gone) => Err(format!("agent {agent} is not running")),
                 Some(_) => {
+                    if let Some(k) = self.kill_requested.get_mut(usize::from(*agent)) {
+                        *k = true;
+                    }
                     let _ = self.supervisor.send(SupervisorRequest::Kill { agent: *agent });
                     Ok(())
                 }
@@ -71,13 +73,7 @@ impl Clock<'_> {
             Action::Restart { agent } => match agent_state(*agent) {
                 None => Err(format!("there is no agent {agent} (agents are 0..{})", n.saturating_sub(1))),
                 Some(Liveness::Gone) => {
-                    // Free the dead process's ports before its successor
-                    // opens the same services.
-                    let _ = self.bus.cleanup_dead();
-                    let mut spec = self.scenario.agent_spec(self.swarm, *agent, self.limits);
-                    spec.first_step = effective_step.max(1);
-                    spec.previous_last_step = self.last_reported.get(usize::from(*agent)).copied().unwrap_or(0);
-                    let _ = self.supervisor.send(SupervisorRequest::Restart { agent: *agent, spec: encode(&spec) });
+                    self.request_restart(*agent, effective_step);
                     Ok(())
                 }
                 Some(_) => Err(format!("agent {agent} is still running; kill it first")),

@@ -55,12 +55,12 @@ impl Clock<'_> {
                 record_lifecycle(&mut self.record, &mut self.score, self.step, false, ClockInput::Stop)?;
             }
             exited @ ClockInput::Exited { .. } => {
-                if let ClockInput::Exited { agent, .. } = &exited {
-                    if let Some(s) = self.agents.get_mut(usize::from(*agent)) {
-                        *s = Liveness::Gone;
-                    }
+                let ClockInput::Exited { agent, code, .. } = exited else { return Ok(()) };
+                if let Some(s) = self.agents.get_mut(usize::from(agent)) {
+                    *s = Liveness::Gone;
                 }
                 record_lifecycle(&mut self.record, &mut self.score, self.step, false, exited)?;
+                self.after_exit(agent, code)?;
             }
         }
         Ok(())

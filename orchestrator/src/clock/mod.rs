@@ -6,6 +6,7 @@
 
 mod control;
 mod inputs;
+mod restart;
 mod step;
 
 use std::collections::{BTreeMap, VecDeque};
@@ -69,6 +70,10 @@ pub struct Clock<'a> {
     agents: Vec<Liveness>,
     /// The last step each agent's current or previous process reported.
     last_reported: Vec<Step>,
+    /// Restarts made so far under the restart policy, per agent.
+    restarts: Vec<u32>,
+    /// Agents killed on request, whose exit is no failure to restart.
+    kill_requested: Vec<bool>,
     ctx: Context,
     /// At most one step per this long (`--rate`, or the realtime rate).
     period: Option<Duration>,
@@ -135,6 +140,8 @@ impl<'a> Clock<'a> {
             supervisor,
             agents: vec![Liveness::Starting; n],
             last_reported: vec![0; n],
+            restarts: vec![0; n],
+            kill_requested: vec![false; n],
             ctx: Context {
                 swarm,
                 n_agents: n,

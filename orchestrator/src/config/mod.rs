@@ -13,12 +13,14 @@ mod motion;
 mod network;
 mod raw;
 mod sensor;
+mod supervision;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
 use crate::scenario::Scenario;
 pub use motion::DEFAULT_LINEAR_SIGMA;
+pub use supervision::{DEFAULT_MAX_RESTARTS, MAX_RESTARTS};
 pub use validate::{DEFAULT_STEP_TIMEOUT_MS, MAX_RATE};
 
 /// Largest `field.nx` and `field.ny`: a 2000 x 2000 grid is 32 MB per PDF.

@@ -29,6 +29,17 @@ pub(crate) struct RawConfig {
     /// `[[actions]]`: scheduled faults and commands.
     #[serde(default)]
     pub actions: Vec<RawAction>,
+    pub supervision: Option<RawSupervision>,
+}
+
+/// `[supervision]`: what happens to a failed agent process.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSupervision {
+    /// "never" or "on-failure"
+    pub restart: Option<String>,
+    /// on-failure: restarts per robot
+    pub max_restarts: Option<i64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -164,6 +175,10 @@ pub(crate) struct RawModel {
 pub(crate) struct RawRobot {
     pub sensor: RawSensor,
     pub motion: RawMotion,
+    /// Another agent implementation for this robot (a path).
+    pub program: Option<String>,
+    /// Arguments of `program`.
+    pub args: Option<Vec<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

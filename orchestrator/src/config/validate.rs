@@ -14,6 +14,7 @@ use super::motion::{self, Role};
 use super::network::{network, Team};
 use super::raw::{RawConfig, RawEstimation, RawField, RawRecord, RawRun};
 use super::sensor::sensor;
+use super::supervision::supervision;
 use super::{Overrides, MAX_CELLS_PER_AXIS, MAX_ROBOTS, MAX_STEPS, MAX_TARGETS};
 use crate::scenario::{Prior, RobotSpec, Scenario, TargetSpec};
 
@@ -77,6 +78,8 @@ pub(crate) fn scenario(
     let actions = actions(&top.field("actions"), &raw.actions, &team)?;
     let pdf_steps =
         pdf_steps(&top.field("record"), raw.record.as_ref(), run.steps, over.steps.is_some())?;
+    let supervision =
+        supervision(&top.field("supervision"), raw.supervision.as_ref(), &robots_key, &raw.robots)?;
 
     Ok(Scenario {
         name,
@@ -95,6 +98,7 @@ pub(crate) fn scenario(
         actions,
         pdf_steps,
         prior,
+        supervision,
     })
 }
 

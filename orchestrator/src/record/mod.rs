@@ -1,6 +1,7 @@
 //! The run record of RECORD.md: a contract that tests and outside tools
-//! read. Each step's rows are written and flushed together, so a record cut
-//! short by a crash still parses up to its last complete step.
+//! read. Each step's rows of a file are written in one `write_all`, each
+//! event line in one, PDFs and JSON files aside and renamed: a record cut
+//! short by a crash parses up to its last complete step.
 
 pub mod npy;
 
@@ -25,26 +26,41 @@ fn at(path: &Path) -> impl FnOnce(std::io::Error) -> RecordError + '_ {
     move |source| RecordError { path: path.to_owned(), source }
 }
 
+/// One file of the record. Rows collect in memory and reach the file in
+/// one `write_all` per step (per line for events), so what a crash leaves
+/// is whole steps; only a kill inside that one write can tear its tail,
+/// and the readers drop a last line without its newline.
 struct Csv {
     path: PathBuf,
-    out: BufWriter<File>,
+    file: File,
+    pending: Vec<u8>,
 }
 
 impl Csv {
-    fn create(dir: &Path, name: &str, header: &str) -> Result<Self, RecordError> {
+    fn create(dir: &Path, name: &str, header: Option<&str>) -> Result<Self, RecordError> {
         let path = dir.join(name);
         let file = File::create(&path).map_err(at(&path))?;
-        let mut out = BufWriter::new(file);
-        writeln!(out, "{header}").map_err(at(&path))?;
-        Ok(Self { path, out })
+        let mut csv = Self { path, file, pending: Vec::new() };
+        if let Some(header) = header {
+            csv.row(format_args!("{header}"))?;
+            csv.flush()?;
+        }
+        Ok(csv)
     }
 
     fn row(&mut self, line: std::fmt::Arguments<'_>) -> Result<(), RecordError> {
-        self.out.write_fmt(line).and_then(|()| self.out.write_all(b"\n")).map_err(at(&self.path))
+        self.pending.write_fmt(line).map_err(at(&self.path))?;
+        self.pending.push(b'\n');
+        Ok(())
     }
 
     fn flush(&mut self) -> Result<(), RecordError> {
-        self.out.flush().map_err(at(&self.path))
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        self.file.write_all(&self.pending).map_err(at(&self.path))?;
+        self.pending.clear();
+        Ok(())
     }
 }
 
@@ -94,15 +110,12 @@ impl Record {
         fs::create_dir_all(dir.join("pdf")).map_err(at(dir))?;
         Ok(Self {
             dir: dir.to_owned(),
-            truth: Csv::create(dir, "truth.csv", "step,target,x,y")?,
-            robots: Csv::create(dir, "robots.csv", "step,agent,x,y,theta")?,
-            topology: Csv::create(dir, "topology.csv", "step,from,to")?,
-            measurements: Csv::create(dir, "measurements.csv", "step,agent,target,detected,z1,z2")?,
-            estimates: Csv::create(dir, "estimates.csv", ESTIMATES_HEADER)?,
-            events: Csv {
-                path: dir.join("events.jsonl"),
-                out: BufWriter::new(File::create(dir.join("events.jsonl")).map_err(at(dir))?),
-            },
+            truth: Csv::create(dir, "truth.csv", Some("step,target,x,y"))?,
+            robots: Csv::create(dir, "robots.csv", Some("step,agent,x,y,theta"))?,
+            topology: Csv::create(dir, "topology.csv", Some("step,from,to"))?,
+            measurements: Csv::create(dir, "measurements.csv", Some("step,agent,target,detected,z1,z2"))?,
+            estimates: Csv::create(dir, "estimates.csv", Some(ESTIMATES_HEADER))?,
+            events: Csv::create(dir, "events.jsonl", None)?,
         })
     }
 
@@ -185,10 +198,15 @@ impl Record {
     pub fn pdf(&self, estimator: &str, agent: i64, target: u16, step: u32, grid: &GridSpec, mass: &[f64]) -> Result<(), RecordError> {
         let dir = self.dir.join("pdf").join(estimator);
         fs::create_dir_all(&dir).map_err(at(&dir))?;
-        let path = dir.join(format!("a{agent}_t{target}_k{step}.npy"));
-        let mut out = BufWriter::new(File::create(&path).map_err(at(&path))?);
-        npy::write(&mut out, grid.ny as usize, grid.nx as usize, mass).map_err(at(&path))?;
-        out.flush().map_err(at(&path))
+        let name = format!("a{agent}_t{target}_k{step}.npy");
+        let path = dir.join(&name);
+        // Written aside and renamed, so a crash never leaves half an array.
+        let tmp = dir.join(format!(".{name}.tmp"));
+        let mut out = BufWriter::new(File::create(&tmp).map_err(at(&tmp))?);
+        npy::write(&mut out, grid.ny as usize, grid.nx as usize, mass).map_err(at(&tmp))?;
+        out.flush().map_err(at(&tmp))?;
+        drop(out);
+        fs::rename(&tmp, &path).map_err(at(&path))
     }
 
     /// Ends a step: everything written so far reaches the files.
