@@ -2,18 +2,27 @@
 //! crashed robot a new process, up to `max_restarts`, and records each
 //! attempt and the give-up; a restarted FIFO robot rejoins and converges.
 
-use crate::broken::{broken_config, run_config, BROKEN, STEPS};
+use std::path::Path;
+
+use crate::broken::{broken_config, BROKEN, STEPS};
 use crate::common::*;
 
 fn policy(limit: u32) -> String {
     format!("\n[supervision]\nrestart = \"on-failure\"\nmax_restarts = {limit}\n")
 }
 
+/// Runs at 4 steps per second, so that a successor has time to start
+/// before the run is over.
+fn run_paced(cfg: &Path, out: &Path) {
+    let output = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--rate", "4"]).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+}
+
 #[test]
 fn a_crashed_robot_is_restarted_and_its_fifo_estimate_converges_back() {
     let cfg = broken_config("restart_rejoin", Some(&["--crash-at", "6"]), &policy(2));
     let out = out_dir("restart_rejoin");
-    run_config(&cfg, &out);
+    run_paced(&cfg, &out);
     let events = events(&out);
     let of = |kind: &str| -> Vec<&serde_json::Value> {
         events.iter().filter(|e| e["event"] == kind && e["agent"] == BROKEN).collect()
@@ -54,7 +63,7 @@ fn restarts_stop_at_the_limit_and_the_give_up_is_recorded() {
     // `--crash-after`: every successor crashes on its first tick too.
     let cfg = broken_config("restart_limit", Some(&["--crash-after", "4"]), &policy(2));
     let out = out_dir("restart_limit");
-    run_config(&cfg, &out);
+    run_paced(&cfg, &out);
     let events = events(&out);
     let count = |kind: &str| events.iter().filter(|e| e["event"] == kind && e["agent"] == BROKEN).count();
     assert_eq!(count("agent_exit"), 3, "the first process and two successors");

@@ -74,6 +74,8 @@ pub struct Clock<'a> {
     restarts: Vec<u32>,
     /// Agents killed on request, whose exit is no failure to restart.
     kill_requested: Vec<bool>,
+    /// Restarts the policy decided on, asked for before the next step.
+    pending_restarts: Vec<AgentId>,
     ctx: Context,
     /// At most one step per this long (`--rate`, or the realtime rate).
     period: Option<Duration>,
@@ -142,6 +144,7 @@ impl<'a> Clock<'a> {
             last_reported: vec![0; n],
             restarts: vec![0; n],
             kill_requested: vec![false; n],
+            pending_restarts: Vec::new(),
             ctx: Context {
                 swarm,
                 n_agents: n,
@@ -238,6 +241,7 @@ impl<'a> Clock<'a> {
                 break;
             }
             self.step = k;
+            self.start_pending_restarts(k);
             let links = self.begin_step(k)?;
             let reports = self.exchange(k, &previous, &links)?;
             self.finish_step(k, &reports, &links)?;

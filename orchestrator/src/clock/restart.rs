@@ -45,7 +45,16 @@ impl Clock<'_> {
             "restart_attempt",
             json!({ "agent": agent, "attempt": attempt, "limit": limit, "first_step": first_step }),
         )?;
-        self.request_restart(agent, first_step);
+        // Asked for between steps: freeing the dead ports takes time that
+        // the step in progress must not lose waiting for its reports.
+        self.pending_restarts.push(agent);
         Ok(())
+    }
+
+    /// Asks for the restarts decided during the last step; they join at `k`.
+    pub(super) fn start_pending_restarts(&mut self, k: Step) {
+        for agent in std::mem::take(&mut self.pending_restarts) {
+            self.request_restart(agent, k);
+        }
     }
 }
