@@ -40,7 +40,7 @@ fn a_crashed_robot_is_restarted_and_its_fifo_estimate_converges_back() {
 
     // The successor reports from its first step to the end, and its FIFO
     // belief ends as good as the others': within a cell of the worst
-    // healthy robot, and far sharper than when it rejoined.
+    // healthy robot's error and half a nat of its entropy.
     let estimates = Csv::read(&out.join("estimates.csv"));
     let rows = estimates.records();
     let fifo = |agent: &str, step: u64| {
@@ -51,10 +51,13 @@ fn a_crashed_robot_is_restarted_and_its_fifo_estimate_converges_back() {
     let last = u64::from(STEPS);
     let rejoined = (first_step..=last).find_map(|k| fifo("5", k)).expect("the successor reported");
     let (error, entropy) = fifo("5", last).expect("robot 5 reports the last step");
-    let worst = (0..5).map(|a| fifo(&a.to_string(), last).unwrap().0).fold(0.0, f64::max);
+    let healthy: Vec<(f64, f64)> = (0..5).map(|a| fifo(&a.to_string(), last).unwrap()).collect();
+    let worst = healthy.iter().map(|h| h.0).fold(0.0, f64::max);
+    let vaguest = healthy.iter().map(|h| h.1).fold(0.0, f64::max);
     let cell = (2.0f64 * 2.0 + 2.0 * 2.0).sqrt();
     assert!(error <= worst + cell, "robot 5 ends {error} m off, the worst healthy robot {worst} m");
-    assert!(entropy < rejoined.1 - 1.0, "entropy {entropy} at the end, {} on rejoining", rejoined.1);
+    assert!(entropy <= vaguest + 0.5, "robot 5 ends at {entropy} nats, the vaguest healthy robot at {vaguest}");
+    assert!(entropy <= rejoined.1, "entropy {entropy} at the end, {} on rejoining", rejoined.1);
     assert_eq!(json(&out.join("summary.json"))["steps_completed"], STEPS);
 }
 
