@@ -13,8 +13,10 @@ fn policy(limit: u32) -> String {
 
 /// Runs at 4 steps per second, so that a successor has time to start
 /// before the run is over.
-fn run_paced(cfg: &Path, out: &Path) {
-    let output = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--rate", "4"]).output().unwrap();
+fn run_paced(cfg: &Path, out: &Path, steps: u32) {
+    let steps = steps.to_string();
+    let args = ["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--rate", "4", "--steps", &steps];
+    let output = swarm(&args).output().unwrap();
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
 }
 
@@ -22,7 +24,7 @@ fn run_paced(cfg: &Path, out: &Path) {
 fn a_crashed_robot_is_restarted_and_its_fifo_estimate_converges_back() {
     let cfg = broken_config("restart_rejoin", Some(&["--crash-at", "6"]), &policy(2));
     let out = out_dir("restart_rejoin");
-    run_paced(&cfg, &out);
+    run_paced(&cfg, &out, STEPS);
     let events = events(&out);
     let of = |kind: &str| -> Vec<&serde_json::Value> {
         events.iter().filter(|e| e["event"] == kind && e["agent"] == BROKEN).collect()
@@ -66,7 +68,8 @@ fn restarts_stop_at_the_limit_and_the_give_up_is_recorded() {
     // `--crash-after`: every successor crashes on its first tick too.
     let cfg = broken_config("restart_limit", Some(&["--crash-after", "4"]), &policy(2));
     let out = out_dir("restart_limit");
-    run_paced(&cfg, &out);
+    // Long enough for three processes to start on a loaded machine.
+    run_paced(&cfg, &out, 40);
     let events = events(&out);
     let count = |kind: &str| events.iter().filter(|e| e["event"] == kind && e["agent"] == BROKEN).count();
     assert_eq!(count("agent_exit"), 3, "the first process and two successors");
@@ -78,5 +81,5 @@ fn restarts_stop_at_the_limit_and_the_give_up_is_recorded() {
         .iter()
         .filter(|e| e["event"] == "agent_exit" && e["agent"] == BROKEN)
         .all(|e| e["signal"] == 6));
-    assert_eq!(json(&out.join("summary.json"))["steps_completed"], STEPS);
+    assert_eq!(json(&out.join("summary.json"))["steps_completed"], 40);
 }
