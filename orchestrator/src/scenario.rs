@@ -135,6 +135,8 @@ pub struct Scenario {
     /// Set when some robot is planned.
     pub planning: Option<Planning>,
     pub obstacles: Vec<Obstacle>,
+    /// Restart policy and per-robot agent programs.
+    pub supervision: crate::supervise::Supervision,
 }
 
 impl Scenario {
@@ -234,12 +236,16 @@ impl Scenario {
                 if r.planned {
                     motion["kind"] = "planned".into();
                 }
-                json!({
+                let mut agent = json!({
                     "id": id,
                     "sensor": sensor_json(&r.sensor),
                     "estimators": estimators,
                     "motion": motion,
-                })
+                });
+                if let Some(Some(p)) = self.supervision.programs.get(id) {
+                    agent["program"] = json!({ "path": p.path.display().to_string(), "args": p.args });
+                }
+                agent
             })
             .collect();
         let targets: Vec<Value> = self
@@ -271,6 +277,7 @@ impl Scenario {
             "network": self.network,
             "actions": actions,
             "record": { "pdf_steps": self.pdf_steps },
+            "supervision": supervision_json(&self.supervision.restart),
             "agents": agents,
             "targets": targets,
         });
@@ -284,6 +291,15 @@ impl Scenario {
             v["obstacles"] = self.obstacles.iter().enumerate().map(|(id, o)| obstacle_json(id, o)).collect();
         }
         v
+    }
+}
+
+fn supervision_json(policy: &crate::supervise::RestartPolicy) -> Value {
+    match policy {
+        crate::supervise::RestartPolicy::Never => json!({ "restart": "never" }),
+        crate::supervise::RestartPolicy::OnFailure { limit } => {
+            json!({ "restart": "on-failure", "max_restarts": limit })
+        }
     }
 }
 

@@ -4,15 +4,18 @@
 mod common;
 
 mod bad_input;
+mod broken;
 mod comparison;
 mod control;
 mod determinism;
 mod faults;
 mod fifo;
+mod leftovers;
 mod lifo_product;
 mod planning;
 mod likelihood;
 mod record;
+mod restart;
 mod report;
 mod scheduled;
 mod trials;

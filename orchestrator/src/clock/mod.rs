@@ -7,6 +7,7 @@
 mod control;
 mod inputs;
 mod planning;
+mod restart;
 mod step;
 
 use std::collections::{BTreeMap, VecDeque};
@@ -73,6 +74,12 @@ pub struct Clock<'a> {
     agents: Vec<Liveness>,
     /// The last step each agent's current or previous process reported.
     last_reported: Vec<Step>,
+    /// Restarts made so far under the restart policy, per agent.
+    restarts: Vec<u32>,
+    /// Agents killed on request, whose exit is no failure to restart.
+    kill_requested: Vec<bool>,
+    /// Restarts the policy decided on, asked for before the next step.
+    pending_restarts: Vec<AgentId>,
     ctx: Context,
     /// At most one step per this long (`--rate`, or the realtime rate).
     period: Option<Duration>,
@@ -142,6 +149,9 @@ impl<'a> Clock<'a> {
             supervisor,
             agents: vec![Liveness::Starting; n],
             last_reported: vec![0; n],
+            restarts: vec![0; n],
+            kill_requested: vec![false; n],
+            pending_restarts: Vec::new(),
             ctx: Context {
                 swarm,
                 n_agents: n,
@@ -238,6 +248,7 @@ impl<'a> Clock<'a> {
                 break;
             }
             self.step = k;
+            self.start_pending_restarts(k);
             let links = self.begin_step(k)?;
             let reports = self.exchange(k, &previous, &links)?;
             self.finish_step(k, &reports, &links)?;

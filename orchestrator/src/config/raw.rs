@@ -33,6 +33,17 @@ pub(crate) struct RawConfig {
     pub planning: Option<RawPlanning>,
     #[serde(default)]
     pub obstacles: Vec<RawObstacle>,
+    pub supervision: Option<RawSupervision>,
+}
+
+/// `[supervision]`: what happens to a failed agent process.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSupervision {
+    /// "never" or "on-failure"
+    pub restart: Option<String>,
+    /// on-failure: restarts per robot
+    pub max_restarts: Option<i64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -168,6 +179,10 @@ pub(crate) struct RawModel {
 pub(crate) struct RawRobot {
     pub sensor: RawSensor,
     pub motion: RawMotion,
+    /// Another agent implementation for this robot (a path).
+    pub program: Option<String>,
+    /// Arguments of `program`.
+    pub args: Option<Vec<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

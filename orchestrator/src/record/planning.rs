@@ -33,9 +33,9 @@ pub struct PlanRow<'a> {
 impl PlanRecord {
     pub fn create(dir: &Path) -> Result<Self, RecordError> {
         Ok(Self {
-            obstacles: Csv::create(dir, "obstacles.csv", "step,obstacle,x,y")?,
-            plans: Csv::create(dir, "plans.csv", PLANS_HEADER)?,
-            paths: Csv::create(dir, "plan_paths.csv", "step,agent,i,x,y")?,
+            obstacles: Csv::create(dir, "obstacles.csv", Some("step,obstacle,x,y"))?,
+            plans: Csv::create(dir, "plans.csv", Some(PLANS_HEADER))?,
+            paths: Csv::create(dir, "plan_paths.csv", Some("step,agent,i,x,y"))?,
         })
     }
 
