@@ -14,7 +14,7 @@ use crate::filter::pdf::Pdf;
 use crate::planner::gmm::{self, Gmm};
 use crate::planner::pnd::BinarySensor;
 use crate::planner::search::{localised, SearchParams, SearchPlanner};
-use crate::planner::{Outcome, Plan, Robot, RobotState};
+use crate::planner::{Robot, RobotState};
 
 /// EM runs on at most about this many points: cells are pooled into
 /// square blocks until the grid is this coarse.
@@ -22,7 +22,6 @@ const MAX_POINTS: usize = 1000;
 
 pub(super) struct Search {
     planner: SearchPlanner,
-    robot: Robot,
     sensor: BinarySensor,
     estimator: EstimatorKind,
     components: Components,
@@ -56,7 +55,6 @@ impl Search {
         let sensor = BinarySensor { peak, cov: Matrix2::new(a, b, c, d) };
         Self {
             planner: SearchPlanner::new(robot, sensor, params),
-            robot,
             sensor,
             estimator: spec.estimator,
             components: spec.components,
@@ -85,26 +83,13 @@ impl Search {
         });
         let empty = Gmm { components: Vec::new() };
         let gmm = self.last.as_ref().unwrap_or(&empty);
-        let plan = if done { self.hold(state) } else { self.planner.plan(state, gmm, map, &obstacles) };
+        // Once localised the robot keeps planning: standing still would
+        // leave it to a moving obstacle.
+        let plan = self.planner.plan(state, gmm, map, &obstacles);
         let path: Vec<Vector2<f64>> = plan.states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
         let pnd = crate::planner::pnd::non_detection(gmm, &self.sensor, &path);
         let components = u32::try_from(gmm.components.len()).unwrap_or(u32::MAX);
         Decided { plan, extra: Extra { pnd: pnd.is_finite().then_some(pnd), components, localised: done, ..Extra::default() } }
-    }
-}
-
-impl Search {
-    /// The search is over: stop where it ended.
-    fn hold(&self, state: &RobotState) -> Plan {
-        let input = self.robot.stop_input(state);
-        Plan {
-            input,
-            states: vec![self.robot.step(state, input)],
-            objective: 0.0,
-            outcome: Outcome::Solved,
-            iterations: 0,
-            solve_time: std::time::Duration::ZERO,
-        }
     }
 }
 
