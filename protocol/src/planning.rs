@@ -61,12 +61,14 @@ pub struct SqpOptions {
     pub max_iterations: u32,
     pub tolerance: f64,
     /// A solve that runs longer falls back (wall clock: 0 = no limit).
+    /// Off by default: a wall-clock limit makes the record depend on the
+    /// machine's load; the iteration limit bounds the work instead.
     pub time_limit_ms: u32,
 }
 
 impl Default for SqpOptions {
     fn default() -> Self {
-        Self { max_iterations: 20, tolerance: 1e-4, time_limit_ms: 200 }
+        Self { max_iterations: 20, tolerance: 1e-4, time_limit_ms: 0 }
     }
 }
 

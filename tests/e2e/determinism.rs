@@ -21,3 +21,26 @@ fn same_seed_gives_identical_records() {
     let first_rows = |s: &str| s.lines().take(7).map(str::to_owned).collect::<Vec<_>>();
     assert_ne!(first_rows(&ma), first_rows(&mc));
 }
+
+/// Planned robots too: the same moves, so the same record. `plans.csv`
+/// differs only in the solver's wall time, so it is compared without it.
+#[test]
+fn planned_runs_are_deterministic() {
+    for config in ["track-fov.toml", "search-team4.toml"] {
+        let a = out_dir(&format!("determinism_plan_a_{config}"));
+        let b = out_dir(&format!("determinism_plan_b_{config}"));
+        run(config, &a, &["--steps", "40"]);
+        run(config, &b, &["--steps", "40"]);
+        for f in ["truth.csv", "robots.csv", "measurements.csv", "estimates.csv", "obstacles.csv", "plan_paths.csv"] {
+            let fa = std::fs::read(a.join(f)).unwrap();
+            let fb = std::fs::read(b.join(f)).unwrap();
+            assert!(fa == fb, "{config}: {f} differs between two runs with the same seed");
+        }
+        let without_time = |dir: &std::path::Path| {
+            let plans = Csv::read(&dir.join("plans.csv"));
+            let skip = plans.col("solve_us");
+            plans.rows.iter().map(|r| r.iter().enumerate().filter(|(i, _)| *i != skip).map(|(_, v)| v.clone()).collect::<Vec<_>>()).collect::<Vec<_>>()
+        };
+        assert_eq!(without_time(&a), without_time(&b), "{config}: plans.csv differs beyond solve_us");
+    }
+}
