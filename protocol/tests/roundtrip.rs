@@ -6,7 +6,9 @@ use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading, Track
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
 use protocol::orchestrator_to_agent::{Command, EstimatorKind, Tick};
 use protocol::sensor::Reading;
-use protocol::{decode, encode, Header, Pose, SwarmId, Vec2};
+use protocol::control::{ControlReply, ControlRequest};
+use protocol::orchestrator_to_agent::AgentSpec;
+use protocol::{decode, encode, DecodeError, Header, Message, Pose, SwarmId, Vec2, PROTOCOL_VERSION};
 
 fn header() -> impl Strategy<Value = Header> {
     (any::<u64>(), any::<u16>(), any::<u32>())
@@ -86,6 +88,29 @@ fn estimate() -> impl Strategy<Value = Estimate> {
         })
 }
 
+fn encode_version() -> Vec<u8> {
+    postcard::to_allocvec(&PROTOCOL_VERSION).unwrap_or_default()
+}
+
+/// What decoded must encode and decode again to the same bytes.
+fn stable<T: Message>(bytes: &[u8]) -> Result<(), TestCaseError> {
+    if let Ok(m) = decode::<T>(bytes) {
+        let once = encode(&m);
+        let again = decode::<T>(&once).map_err(|e| TestCaseError::fail(format!("re-decode: {e}")))?;
+        prop_assert_eq!(encode(&again), once);
+    }
+    Ok(())
+}
+
+fn decode_as_everything(bytes: &[u8]) -> Result<(), TestCaseError> {
+    stable::<AgentMessage>(bytes)?;
+    stable::<Command>(bytes)?;
+    stable::<Upward>(bytes)?;
+    stable::<AgentSpec>(bytes)?;
+    stable::<ControlRequest>(bytes)?;
+    stable::<ControlReply>(bytes)
+}
+
 proptest! {
     #[test]
     fn agent_messages_round_trip(m in agent_message()) {
@@ -105,12 +130,51 @@ proptest! {
         prop_assert_eq!(decode::<Upward>(&encode(&u)), Ok(u));
     }
 
-    /// Random bytes must give an error or a message, never a panic.
+    /// Random bytes, decoded as every message type the runtime decodes:
+    /// an error or a message, never a panic; what decodes re-encodes to
+    /// bytes that decode again.
     #[test]
     fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..256)) {
-        let _ = decode::<AgentMessage>(&bytes);
-        let _ = decode::<Command>(&bytes);
-        let _ = decode::<Upward>(&bytes);
+        decode_as_everything(&bytes)?;
+    }
+
+    /// The same behind a correct version prefix, so the bodies reach the
+    /// message decoders instead of stopping at the version.
+    #[test]
+    fn random_bodies_never_panic(body in prop::collection::vec(any::<u8>(), 0..256)) {
+        let mut bytes = encode_version();
+        bytes.extend_from_slice(&body);
+        decode_as_everything(&bytes)?;
+    }
+
+    /// Bytes that do not start with this protocol version are an error for
+    /// every message type, whatever follows.
+    #[test]
+    fn wrong_version_is_always_an_error(version in any::<u16>().prop_filter("ours", |v| *v != PROTOCOL_VERSION),
+                                        body in prop::collection::vec(any::<u8>(), 0..64)) {
+        let mut bytes = postcard::to_allocvec(&version).unwrap_or_default();
+        bytes.extend_from_slice(&body);
+        let expected = || Some(DecodeError::Version { found: version });
+        prop_assert_eq!(decode::<AgentMessage>(&bytes).err(), expected());
+        prop_assert_eq!(decode::<Command>(&bytes).err(), expected());
+        prop_assert_eq!(decode::<Upward>(&bytes).err(), expected());
+        prop_assert!(decode::<AgentSpec>(&bytes).is_err());
+        prop_assert!(decode::<ControlRequest>(&bytes).is_err());
+        prop_assert!(decode::<ControlReply>(&bytes).is_err());
+    }
+
+    /// Every strict prefix of a valid message is an error (the decoder
+    /// never accepts a cut-off message), and so is a message with bytes
+    /// after it.
+    #[test]
+    fn truncated_or_extended_messages_are_errors(m in agent_message(), extra in prop::collection::vec(any::<u8>(), 1..8)) {
+        let bytes = encode(&m);
+        for cut in 0..bytes.len() {
+            prop_assert!(decode::<AgentMessage>(&bytes[..cut]).is_err(), "prefix of {} bytes decoded", cut);
+        }
+        let mut longer = bytes.clone();
+        longer.extend_from_slice(&extra);
+        prop_assert_eq!(decode::<AgentMessage>(&longer).err(), Some(DecodeError::TrailingBytes(extra.len())));
     }
 
     /// Bytes of a valid message with a random corruption: no panic.
