@@ -7,6 +7,7 @@ pub mod clean;
 pub mod clock;
 pub mod config;
 pub mod control;
+pub mod fds;
 pub mod links;
 pub mod record;
 pub mod report;

@@ -48,6 +48,8 @@ pub enum RunError {
     Transport(String),
     #[error("cannot open the control socket: {0}")]
     Control(std::io::Error),
+    #[error(transparent)]
+    FdLimit(crate::fds::FdLimitError),
     #[error("cannot find the agent program: {0}")]
     Program(std::io::Error),
     #[error("the clock thread failed: {0}")]
@@ -104,6 +106,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let swarm = new_swarm_id();
     let n = scenario.n_robots();
     let limits = clock::limits(n, &scenario);
+    crate::fds::raise_for(n).map_err(RunError::FdLimit)?;
     let program = AgentProgram::locate().map_err(RunError::Program)?;
     let dir = opts.out.clone();
     let record = Record::create(&dir)?;

@@ -33,8 +33,12 @@ use crate::world::World;
 
 pub use inputs::record_lifecycle;
 
-/// How long agents get to open their ports and say they are ready.
-const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long agents get to open their ports and say they are ready: each
+/// opens a subscriber and a listener per peer, so start-up grows with the
+/// swarm (64 agents on two busy cores took over 30 s).
+fn startup_timeout(n_agents: usize) -> Duration {
+    Duration::from_secs(30) + Duration::from_millis(1500).saturating_mul(u32::try_from(n_agents).unwrap_or(u32::MAX))
+}
 /// Longest wait on the inputs between checks (exits, pause, pacing).
 const INPUT_SLICE: Duration = Duration::from_millis(100);
 
@@ -175,7 +179,7 @@ impl<'a> Clock<'a> {
         for (i, pid) in pids.iter().enumerate() {
             self.record.event(0, "agent_start", json!({ "agent": i, "pid": pid }))?;
         }
-        let deadline = Instant::now() + STARTUP_TIMEOUT;
+        let deadline = Instant::now() + startup_timeout(self.agents.len());
         while self.agents.contains(&Liveness::Starting) && Instant::now() < deadline && !self.stop {
             self.take_reports(deadline, &mut BTreeMap::new())?;
             self.drain_inputs()?;
