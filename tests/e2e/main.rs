@@ -13,5 +13,6 @@ mod lifo_product;
 mod likelihood;
 mod record;
 mod report;
+mod scale;
 mod scheduled;
 mod trials;
