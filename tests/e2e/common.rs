@@ -196,3 +196,11 @@ pub fn links_at(topology: &Csv, step: u32) -> std::collections::BTreeSet<(u32, u
         .map(|r| (r["from"].parse().unwrap(), r["to"].parse().unwrap()))
         .collect()
 }
+
+/// Held by tests that load both cores (large swarms) and by tests that
+/// need the cores on time (the realtime clock), so they never overlap.
+pub fn cpu_exclusive() -> std::sync::MutexGuard<'static, ()> {
+    static CPU: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    // A test that panicked while holding it leaves nothing to repair.
+    CPU.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}

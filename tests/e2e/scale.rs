@@ -63,6 +63,7 @@ fn check_scale_run(n: usize, dir: &Path) {
 }
 
 fn scale(n: usize) {
+    let _cpu = cpu_exclusive();
     let dir = out_dir(&format!("scale{n}"));
     run(&format!("scale{n}.toml"), &dir, &["--steps", &STEPS.to_string()]);
     check_scale_run(n, &dir);

@@ -55,6 +55,7 @@ fn scheduled_actions_take_effect_at_their_steps() {
 
 #[test]
 fn the_realtime_clock_runs_and_fifo_converges() {
+    let _cpu = cpu_exclusive();
     let out = out_dir("realtime");
     let cfg = repo().join("tests/e2e/configs/realtime-ring6.toml");
     let started = std::time::Instant::now();
