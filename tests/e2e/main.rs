@@ -17,5 +17,6 @@ mod likelihood;
 mod record;
 mod restart;
 mod report;
+mod scale;
 mod scheduled;
 mod trials;
