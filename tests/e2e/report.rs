@@ -98,6 +98,10 @@ fn report_draws_every_figure_of_a_two_estimator_run() {
         assert!(t.iter().any(|s| s == "truth"), "pdf_a0_k{k}.svg: no truth in the legend");
     }
     assert!(!dir.join("pdf_a0_k25.svg").exists());
+    // No planned robots: no planning figures or section.
+    for file in ["trajectories.svg", "trace_p.svg", "clearance.svg"] {
+        assert!(!dir.join(file).exists(), "{file} for a run without planned robots");
+    }
 
     // summary.md: a row per estimator, agreeing with summary.json.
     let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
@@ -124,6 +128,80 @@ fn report_draws_every_figure_of_a_two_estimator_run() {
     {
         assert!(md.contains(fact), "summary.md lacks {fact:?}:\n{md}");
     }
+    assert!(!md.contains("## Planning"), "{md}");
+}
+
+fn strings(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+/// The planning row of `robot` in summary.md, checked against
+/// summary.json's `planning.agents`.
+fn check_planning_row(md: &str, summary: &serde_json::Value, robot: u64, planner: &str) {
+    let row = md
+        .lines()
+        .find(|l| l.starts_with(&format!("| {robot} | {planner} |")))
+        .unwrap_or_else(|| panic!("summary.md has no planning row for robot {robot}:\n{md}"));
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    let agents = summary["planning"]["agents"].as_array().expect("summary.json has planning.agents");
+    let s = agents.iter().find(|a| a["agent"] == robot).expect("robot in planning.agents");
+    let step = |v: &serde_json::Value| v.as_u64().map_or("never".to_owned(), |v| v.to_string());
+    assert_eq!(cells[3], step(&s["first_detection"]), "{row}");
+    assert_eq!(cells[4], step(&s["localised_at"]), "{row}");
+    assert_eq!(cells[7], s["solve_us_median"].to_string(), "{row}");
+    assert_eq!(cells[8], s["solve_us_p99"].to_string(), "{row}");
+    assert_eq!(cells[9], s["fallbacks"].to_string(), "{row}");
+    match s["min_clearance"].as_f64() {
+        Some(c) => assert!((cells[6].parse::<f64>().unwrap() - c).abs() <= 5e-4, "{row}"),
+        None => assert_eq!(cells[6], "-", "{row}"),
+    }
+}
+
+#[test]
+fn report_draws_the_planning_figures_of_a_tracking_run() {
+    let out = out_dir("report-track-fov");
+    run("track-fov.toml", &out, &["--steps", "30"]);
+    let output = swarm(&["report", out.to_str().unwrap(), "--plan-steps", "1,10,30"]).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let dir = out.join("report");
+    let legend = strings(&["robot 0", "target 0", "sensing domain", "planned path"]);
+    let t = check_svg(&dir, "trajectories.svg", "Trajectories: track-fov", ["x [m]", "y [m]"], &legend);
+    for k in ["k=1", "k=10", "k=30"] {
+        assert!(t.iter().any(|s| s == k), "trajectories.svg: no {k} in {t:?}");
+    }
+    assert!(!t.iter().any(|s| s == "obstacle"), "no obstacles in track-fov: {t:?}");
+    // One robot: its single line needs no legend.
+    check_svg(&dir, "trace_p.svg", "Trace of the Kalman covariance", ["step", "tr(P) [m^2]"], &[]);
+    assert!(!dir.join("clearance.svg").exists(), "no obstacles, no clearance");
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(md.contains("## Planning"), "{md}");
+    check_planning_row(&md, &json(&out.join("summary.json")), 0, "tracking");
+
+    let output = swarm(&["report", out.to_str().unwrap(), "--plan-steps", "31"]).output().unwrap();
+    assert!(!output.status.success());
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("no plan at step 31"), "{err}");
+}
+
+#[test]
+fn report_draws_obstacles_and_clearance_of_a_search_run() {
+    let out = out_dir("report-search-one-region");
+    run("search-one-region.toml", &out, &["--steps", "30"]);
+    let output = swarm(&["report", out.to_str().unwrap()]).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let dir = out.join("report");
+    let legend =
+        strings(&["robot 0", "target 0", "obstacle", "obstacle path", "sensing domain", "planned path"]);
+    let t = check_svg(&dir, "trajectories.svg", "Trajectories: search-one-region", ["x [m]", "y [m]"], &legend);
+    // Four evenly spaced steps by default: 1, 11, 20, 30.
+    for k in ["k=1", "k=11", "k=20", "k=30"] {
+        assert!(t.iter().any(|s| s == k), "trajectories.svg: no {k} in {t:?}");
+    }
+    let legend = strings(&["robot 0", "safe distance"]);
+    check_svg(&dir, "clearance.svg", "Distance to the nearest obstacle", ["step", "clearance [m]"], &legend);
+    assert!(!dir.join("trace_p.svg").exists(), "the search planner has no Kalman filter");
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    check_planning_row(&md, &json(&out.join("summary.json")), 0, "search");
 }
 
 #[test]

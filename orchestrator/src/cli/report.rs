@@ -9,7 +9,8 @@ use orchestrator::report::{self, Options};
 /// Draw a run's figures and summary into RUN_DIR/report/: MAP error and
 /// entropy per agent against CF, PDFs with the truth, robots and links,
 /// bytes per link, CB size against its bound, the links up per step, and
-/// summary.md. A folder of trial-*/ records is averaged over its trials.
+/// summary.md; for planned robots also the trajectories, tr(P) and the
+/// clearance to obstacles. A folder of trial-*/ records is averaged over its trials.
 #[derive(clap::Args)]
 pub struct Args {
     /// The record (`swarm run --out`), or a folder of trial-*/ records.
@@ -21,11 +22,20 @@ pub struct Args {
     /// Whose PDFs to draw [default: 0].
     #[arg(long)]
     pub agent: Option<u16>,
+    /// For planned robots: the steps to draw the sensing domains and
+    /// plans at in trajectories.svg, e.g. 1,40,80 [default: four evenly
+    /// spaced, first to last].
+    #[arg(long, value_delimiter = ',')]
+    pub plan_steps: Option<Vec<u32>>,
 }
 
 pub fn main(args: &Args) -> Result<()> {
     let start = Instant::now();
-    let options = Options { steps: args.steps.clone(), agent: args.agent.unwrap_or(0) };
+    let options = Options {
+        steps: args.steps.clone(),
+        agent: args.agent.unwrap_or(0),
+        plan_steps: args.plan_steps.clone(),
+    };
     let report =
         report::write(&args.run_dir, &options).with_context(|| format!("reporting on {}", args.run_dir.display()))?;
     for f in &report.files {

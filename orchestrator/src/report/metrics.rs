@@ -297,6 +297,7 @@ mod tests {
             estimates,
             events: Vec::new(),
             pdfs: Default::default(),
+            plans: None,
         }
     }
 

@@ -7,9 +7,17 @@
 //! RUN_DIR is one record, or a folder of `trial-*/` records: then every
 //! curve is the mean over the trials (with a band of one standard
 //! deviation) and the PDFs and links are those of the first trial.
+//!
+//! A record with planned robots (`plans.csv`) also gets chapter 4's
+//! figures: the trajectories with sensing domains and plans, tr(P) and the
+//! clearance to obstacles, and a planning table in the summary.
 
 pub mod metrics;
 pub mod npy;
+pub mod plan_facts;
+pub mod plan_figures;
+pub mod plan_summary;
+pub mod plans;
 pub mod plots;
 pub mod read;
 pub mod summary_md;
@@ -32,6 +40,9 @@ pub struct Options {
     pub steps: Option<Vec<u32>>,
     /// Whose PDFs to draw.
     pub agent: u16,
+    /// The steps to draw the sensing domains and plans at in
+    /// `trajectories.svg`; None: four evenly spaced, first to last.
+    pub plan_steps: Option<Vec<u32>>,
 }
 
 /// Why the report could not be written.
@@ -60,6 +71,9 @@ pub enum ReportError {
     /// A step asked for has no PDF of the agent.
     #[error("no PDF of agent {agent} at step {step} (steps with one: {available:?})")]
     NoPdf { agent: u16, step: u32, available: Vec<u32> },
+    /// A step asked for in the trajectories has no plan.
+    #[error("no plan at step {step} (plans from step {first} to {last})")]
+    NoPlan { step: u32, first: u32, last: u32 },
 }
 
 /// What was written.
@@ -145,6 +159,7 @@ pub fn write(run_dir: &Path, options: &Options) -> Result<Report, ReportError> {
     w.svg("topology.svg", "which directed links were up at each step", svg)?;
 
     pdf_figures(&mut w, first, options, trial)?;
+    plan_figures::write(&mut w, &records, options, &suffix)?;
 
     let table = metrics::average_facts(&records.iter().map(metrics::facts).collect::<Vec<_>>());
     let text = summary_md::render(&records, &table, bound, &w.figures);

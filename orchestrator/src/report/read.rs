@@ -211,6 +211,8 @@ pub struct Record {
     pub estimates: Vec<EstimateRow>,
     pub events: Vec<serde_json::Value>,
     pub pdfs: PdfIndex,
+    /// The planning files, when the run had planned robots or obstacles.
+    pub plans: Option<super::plans::Plans>,
 }
 
 impl Record {
@@ -250,6 +252,7 @@ impl Record {
             )?,
             events: read_jsonl(&dir.join("events.jsonl"))?,
             pdfs: index_pdfs(&dir.join("pdf"))?,
+            plans: super::plans::load(dir)?,
             run,
         })
     }

@@ -26,6 +26,7 @@ pub fn render(
     let _ = writeln!(out, "# Report: {name}\n");
     facts(&mut out, records, bound);
     estimators(&mut out, records, table);
+    super::plan_summary::render(&mut out, records);
     events(&mut out, records);
     let _ = writeln!(out, "## Figures\n");
     for (file, what) in figures {

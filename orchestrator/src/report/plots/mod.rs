@@ -2,6 +2,7 @@
 //! string (plotters' SVG backend, text as `<text>` elements the viewer lays
 //! out), so they can be tested without touching the disk.
 
+pub mod field;
 pub mod lines;
 pub mod pdf;
 pub mod topology;
