@@ -204,6 +204,9 @@ impl Plans {
     }
 }
 
+/// A planned position `i` steps ahead: (i, x, y).
+type PathPoint = (u32, f64, f64);
+
 fn optional(v: &str) -> Result<Option<f64>, String> {
     if v.is_empty() {
         Ok(None)
@@ -255,7 +258,8 @@ pub fn load(dir: &Path) -> Result<Option<Plans>, ReadError> {
             })
         },
     )?;
-    let mut paths: BTreeMap<(u32, u16), Vec<(u32, f64, f64)>> = BTreeMap::new();
+    // (step, agent) -> (i, x, y), sorted by i below.
+    let mut paths: BTreeMap<(u32, u16), Vec<PathPoint>> = BTreeMap::new();
     for (step, agent, i, x, y) in read_csv(&dir.join("plan_paths.csv"), &["step", "agent", "i", "x", "y"], |f| {
         Ok((f.get::<u32>(0)?, f.get::<u16>(1)?, f.get::<u32>(2)?, f.get::<f64>(3)?, f.get::<f64>(4)?))
     })? {

@@ -93,7 +93,7 @@ impl FieldFigure {
             out.push(LegendEntry { label: "sensing domain".into(), swatch: Swatch::Band { colour: NEUTRAL } });
         }
         if snaps.clone().any(|s| !s.planned.is_empty()) {
-            out.push(LegendEntry { label: "planned path".into(), swatch: Swatch::Circle { colour: NEUTRAL } });
+            out.push(LegendEntry { label: "planned path".into(), swatch: Swatch::Ring { colour: NEUTRAL } });
         }
         out
     }

@@ -70,6 +70,8 @@ pub enum Swatch {
     Band { colour: RGBColor },
     Cross { colour: RGBColor },
     Circle { colour: RGBColor },
+    /// Hollow markers, as the planned positions are drawn.
+    Ring { colour: RGBColor },
 }
 
 /// A legend entry: one per series drawn.
@@ -112,6 +114,11 @@ pub fn draw_swatch(area: &SvgArea<'_>, swatch: Swatch, (x, cy): (i32, i32)) -> R
         Swatch::Circle { colour } => {
             area.draw(&Circle::new((x + 13, cy), 6, colour.filled()))?;
             area.draw(&Circle::new((x + 13, cy), 6, BLACK.stroke_width(1)))?;
+        }
+        Swatch::Ring { colour } => {
+            for dx in [5, 13, 21] {
+                area.draw(&Circle::new((x + dx, cy), 3, colour.stroke_width(1)))?;
+            }
         }
     }
     Ok(())
