@@ -78,6 +78,33 @@ pub fn margin(shape: &Shape, centre: &Vector2<f64>, p: &Vector2<f64>, d_safe: f6
     }
 }
 
+/// `margin` and its gradient by `p`.
+pub fn margin_grad(shape: &Shape, centre: &Vector2<f64>, p: &Vector2<f64>, d_safe: f64) -> (f64, Vector2<f64>) {
+    let d = p - centre;
+    let value = margin(shape, centre, p, d_safe);
+    let grad = match *shape {
+        Shape::Circle { .. } => d / d.norm(),
+        Shape::Rectangle { width, height } => {
+            let (alpha, beta) = (width / std::f64::consts::SQRT_2, height / std::f64::consts::SQRT_2);
+            let small = alpha.min(beta);
+            let s = 1.0 + d_safe / small;
+            let (sa, sb) = (s * alpha, s * beta);
+            let r = ((d.x / sa).powi(2) + (d.y / sb).powi(2)).sqrt();
+            Vector2::new(d.x / (sa * sa), d.y / (sb * sb)) * (s * small / r)
+        }
+    };
+    (value, grad)
+}
+
+/// Derivative of `term` by `h` (where it is finite).
+pub fn term_slope(h: f64, h0: f64) -> f64 {
+    if h > 0.0 && h < h0 {
+        1.0 / h0 - 1.0 / h
+    } else {
+        0.0
+    }
+}
+
 /// One barrier term: `-ln(h/h0) + h/h0 - 1` for `0 < h < h0`, zero beyond
 /// `h0` and infinite at or inside the margin. The dissertation's plain
 /// `-ln(h)` rewards distance from every obstacle without bound; this
@@ -100,6 +127,31 @@ pub fn barrier(obstacles: &[Obstacle], positions: &[Vector2<f64>], dt: f64, d_sa
         let t = (i + 1) as f64 * dt;
         for o in obstacles {
             total += term(margin(&o.shape, &o.at(t), p, d_safe), h0);
+        }
+    }
+    total
+}
+
+/// `barrier` and its gradient by each position (written to `grad`).
+pub fn barrier_grad(
+    obstacles: &[Obstacle],
+    positions: &[Vector2<f64>],
+    dt: f64,
+    d_safe: f64,
+    h0: f64,
+    grad: &mut [Vector2<f64>],
+) -> f64 {
+    let mut total = 0.0;
+    for (i, p) in positions.iter().enumerate() {
+        let t = (i + 1) as f64 * dt;
+        grad[i] = Vector2::zeros();
+        for o in obstacles {
+            let (h, dh) = margin_grad(&o.shape, &o.at(t), p, d_safe);
+            total += term(h, h0);
+            let slope = term_slope(h, h0);
+            if slope != 0.0 {
+                grad[i] += dh * slope;
+            }
         }
     }
     total
@@ -168,5 +220,28 @@ mod tests {
         let b = barrier(&[o], &[Vector2::new(1.0, 2.0)], 1.0, d_safe, 2.0);
         assert!(b > 0.0 && b.is_finite());
         assert!((term(1.0 + 1e-7, 1.0) - term(1.0, 1.0)).abs() < 1e-12, "flat at h0");
+    }
+
+    #[test]
+    fn barrier_gradient_matches_differences() {
+        let obs = [
+            Obstacle { shape: Shape::Circle { radius: 1.0 }, position: Vector2::new(0.0, 0.0), velocity: Vector2::new(0.5, 0.0) },
+            Obstacle { shape: Shape::Rectangle { width: 3.0, height: 1.0 }, position: Vector2::new(4.0, 1.0), velocity: Vector2::zeros() },
+        ];
+        let pos = [Vector2::new(1.0, 2.6), Vector2::new(3.0, 3.6), Vector2::new(5.5, -1.5)];
+        let mut g = [Vector2::zeros(); 3];
+        let b = barrier_grad(&obs, &pos, 1.0, 0.5, 2.0, &mut g);
+        assert!(b > 0.0 && b.is_finite() && (b - barrier(&obs, &pos, 1.0, 0.5, 2.0)).abs() < 1e-14);
+        let h = 1e-6;
+        for i in 0..3 {
+            for k in 0..2 {
+                let (mut up, mut dn) = (pos, pos);
+                up[i][k] += h;
+                dn[i][k] -= h;
+                let fd = (barrier(&obs, &up, 1.0, 0.5, 2.0) - barrier(&obs, &dn, 1.0, 0.5, 2.0)) / (2.0 * h);
+                assert!((g[i][k] - fd).abs() < 1e-6, "position {i} axis {k}: {} vs {fd}", g[i][k]);
+            }
+        }
+        assert!(g.iter().all(|v| v.norm() > 0.0), "every position is inside some barrier range");
     }
 }

@@ -54,6 +54,18 @@ impl Smooth {
     pub fn full(&self, pos: Vector2<f64>, heading: f64, target: Vector2<f64>, bearing: f64) -> f64 {
         self.range_factor(pos, target) * self.angle_factor(heading, bearing)
     }
+
+    /// `range_factor` and its gradient with respect to `pos`.
+    pub fn range_factor_grad(&self, pos: Vector2<f64>, target: Vector2<f64>) -> (f64, Vector2<f64>) {
+        let r = self.range_factor(pos, target);
+        (r, (pos - target) * (-2.0 * self.alpha1 * r * r))
+    }
+
+    /// `angle_factor` and its derivative with respect to `heading`.
+    pub fn angle_factor_grad(&self, heading: f64, bearing: f64) -> (f64, f64) {
+        let a = self.angle_factor(heading, bearing);
+        (a, -a * (1.0 - a) * self.alpha2 * (heading - bearing).sin())
+    }
 }
 
 #[cfg(test)]
@@ -81,5 +93,21 @@ mod tests {
         let p = Vector2::new(1.0, 2.0);
         assert_eq!(w.range_factor(p, p), 1.0);
         assert!((w.range_factor(p, p + Vector2::new(2.0, 0.0)) - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn factor_derivatives_match_differences() {
+        let w = Smooth { alpha1: 0.05, alpha2: 10.0, half_angle: FRAC_PI_6 };
+        let (p, t, h) = (Vector2::new(1.0, 2.0), Vector2::new(4.0, 0.5), 1e-6);
+        let (_, g) = w.range_factor_grad(p, t);
+        for (k, e) in [Vector2::x(), Vector2::y()].into_iter().enumerate() {
+            let fd = (w.range_factor(p + e * h, t) - w.range_factor(p - e * h, t)) / (2.0 * h);
+            assert!((g[k] - fd).abs() < 1e-9, "{k}: {} vs {fd}", g[k]);
+        }
+        for th in [-0.4, 0.2, 0.6, 2.0] {
+            let (_, d) = w.angle_factor_grad(th, 0.1);
+            let fd = (w.angle_factor(th + h, 0.1) - w.angle_factor(th - h, 0.1)) / (2.0 * h);
+            assert!((d - fd).abs() < 1e-8, "{th}: {d} vs {fd}");
+        }
     }
 }

@@ -11,9 +11,11 @@ pub mod kalman;
 pub mod kinematics;
 pub mod pnd;
 pub mod qp;
+pub mod rollout;
 pub mod search;
 pub mod sqp;
 pub mod tracking;
+pub mod tracking_cost;
 mod warm;
 
 use std::time::Duration;

@@ -47,7 +47,21 @@ impl BinarySensor {
 /// or a component covariance is not positive definite, or the horizon
 /// exceeds `MAX_HORIZON`.
 pub fn non_detection(gmm: &Gmm, sensor: &BinarySensor, positions: &[Vector2<f64>]) -> f64 {
+    evaluate(gmm, sensor, positions, None)
+}
+
+/// `non_detection` and its gradient by each position (written to `grad`,
+/// one entry per position). Each subset term is `c exp(e)` with
+/// `de/dp_i = W (M^-1 h - p_i)` for the positions `i` in the subset.
+pub fn non_detection_grad(gmm: &Gmm, sensor: &BinarySensor, positions: &[Vector2<f64>], grad: &mut [Vector2<f64>]) -> f64 {
+    evaluate(gmm, sensor, positions, Some(grad))
+}
+
+fn evaluate(gmm: &Gmm, sensor: &BinarySensor, positions: &[Vector2<f64>], mut grad: Option<&mut [Vector2<f64>]>) -> f64 {
     let h = positions.len();
+    if let Some(g) = grad.as_deref_mut() {
+        g.iter_mut().for_each(|v| *v = Vector2::zeros());
+    }
     let Some(w) = sensor.cov.try_inverse() else { return f64::NAN };
     if h > MAX_HORIZON || !(sensor.cov.determinant() > 0.0) {
         return f64::NAN;
@@ -66,6 +80,8 @@ pub fn non_detection(gmm: &Gmm, sensor: &BinarySensor, positions: &[Vector2<f64>
         sum[mask] = sum[rest] + wp[i];
         quad[mask] = quad[rest] + positions[i].dot(&wp[i]);
     }
+    // Gradient accumulators: sum of coef * M^-1 h and of coef per position.
+    let (mut gv, mut gs) = (vec![Vector2::zeros(); h], vec![0.0; h]);
     let mut total = 0.0;
     for c in &gmm.components {
         let Some(lambda) = c.cov.try_inverse() else { return f64::NAN };
@@ -88,11 +104,28 @@ pub fn non_detection(gmm: &Gmm, sensor: &BinarySensor, positions: &[Vector2<f64>
             let t = count[mask] as usize;
             let (inv, scale) = &per_t[t];
             let hv = lmu + sum[mask];
-            let expo = 0.5 * (hv.dot(&(inv * hv)) - mlm - quad[mask]);
+            let mh = inv * hv;
+            let expo = 0.5 * (hv.dot(&mh) - mlm - quad[mask]);
             let term = scale * expo.min(0.0).exp();
-            acc += if t % 2 == 0 { term } else { -term };
+            let signed = if t % 2 == 0 { term } else { -term };
+            acc += signed;
+            if grad.is_some() && expo < 0.0 {
+                let coef = c.weight * signed;
+                let mut bits = mask;
+                while bits != 0 {
+                    let i = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    gv[i] += mh * coef;
+                    gs[i] += coef;
+                }
+            }
         }
         total += c.weight * acc;
+    }
+    if let Some(g) = grad {
+        for i in 0..h {
+            g[i] = w * (gv[i] - positions[i] * gs[i]);
+        }
     }
     total
 }

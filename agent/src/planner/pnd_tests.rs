@@ -89,3 +89,25 @@ fn simple_limits() {
     let p8 = non_detection(&g, &s, &[Vector2::new(0.5, 0.0); 8]);
     assert!((p8 - (1.0 - 0.8 * (-0.125f64).exp()).powi(8)).abs() < 1e-5, "horizon 8: {p8}");
 }
+
+/// The analytic gradient against central differences on random mixtures.
+#[test]
+fn gradient_matches_finite_differences() {
+    let mut rng = StdRng::seed_from_u64(11);
+    for case in 0..20 {
+        let (g, s, pos) = random_case(&mut rng, 1 + case % 4, 1 + case % 6);
+        let mut grad = vec![Vector2::zeros(); pos.len()];
+        let v = non_detection_grad(&g, &s, &pos, &mut grad);
+        assert!((v - non_detection(&g, &s, &pos)).abs() < 1e-14);
+        let h = 1e-6;
+        for i in 0..pos.len() {
+            for k in 0..2 {
+                let (mut up, mut dn) = (pos.clone(), pos.clone());
+                up[i][k] += h;
+                dn[i][k] -= h;
+                let fd = (non_detection(&g, &s, &up) - non_detection(&g, &s, &dn)) / (2.0 * h);
+                assert!((grad[i][k] - fd).abs() < 1e-7, "case {case} position {i} axis {k}: {} vs {fd}", grad[i][k]);
+            }
+        }
+    }
+}

@@ -6,12 +6,13 @@
 
 use std::time::Instant;
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{DMatrix, Matrix2, Vector2};
 
 use super::barrier::{self, Obstacle};
 use super::gmm::Gmm;
 use super::kinematics::{Robot, RobotState};
 use super::pnd::{self, BinarySensor};
+use super::rollout::{X, Y};
 use super::sqp::{self, Problem, SqpOptions};
 use super::warm::{self, Warm};
 use super::{FallbackReason, Plan};
@@ -112,10 +113,44 @@ impl Problem for Objective<'_> {
         cost
     }
 
+    /// Exact: the closed form, barrier and terminal term differentiated
+    /// by position, chained through the rollout sensitivities.
+    fn gradient(&self, u: &[f64], g: &mut [f64]) {
+        let ro = self.robot.rollout_sensitivity(&self.start, u);
+        let pos: Vec<Vector2<f64>> = ro.states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
+        let p = &self.params;
+        let mut dcol = vec![Vector2::zeros(); pos.len()];
+        let col = barrier::barrier_grad(self.obstacles, &pos, self.robot.dt, p.safe_distance, p.barrier_range, &mut dcol);
+        if !col.is_finite() {
+            g.iter_mut().for_each(|v| *v = f64::NAN);
+            return;
+        }
+        let mut dpos = vec![Vector2::zeros(); pos.len()];
+        pnd::non_detection_grad(self.gmm, self.sensor, &pos, &mut dpos);
+        for (d, c) in dpos.iter_mut().zip(&dcol) {
+            *d = *d * p.w1 + c * p.w2;
+        }
+        if self.terminal {
+            if let (Some(last), Some(d)) = (pos.last(), dpos.last_mut()) {
+                let e = last - self.map;
+                *d += e * (p.w3 / (e.norm_squared() + 1e-4).sqrt());
+            }
+        }
+        g.iter_mut().for_each(|v| *v = 0.0);
+        for (k, d) in dpos.iter().enumerate() {
+            ro.accumulate(k, X, d.x, g);
+            ro.accumulate(k, Y, d.y, g);
+        }
+    }
+
     fn constraints(&self, u: &[f64], c: &mut Vec<f64>) {
         let mut states = Vec::with_capacity(u.len() / 2);
         self.robot.rollout_raw(&self.start, u, &mut states);
         self.robot.state_constraints(&states, c);
+    }
+
+    fn jacobian(&self, u: &[f64], _m: usize) -> DMatrix<f64> {
+        self.robot.state_constraint_jacobian(&self.robot.rollout_sensitivity(&self.start, u))
     }
 }
 

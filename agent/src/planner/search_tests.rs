@@ -195,3 +195,39 @@ fn localised_uses_the_spectral_norm() {
     assert!(!localised(&Matrix2::new(0.3, 0.25, 0.25, 0.3), 0.5), "trace-free check: largest eigenvalue 0.55");
     assert!(!localised(&Matrix2::new(f64::NAN, 0.0, 0.0, 0.1), 0.5));
 }
+
+/// The analytic gradient of Eq. 4.8 against central differences, for
+/// both models, with the terminal term off and on, the path inside a
+/// barrier's range.
+#[test]
+fn gradient_matches_finite_differences() {
+    let gmm = one_blob();
+    let obstacles = obstacles();
+    let params = SearchParams::default();
+    // Heading away from the obstacle at (20, 18), 0.47 m outside its margin.
+    let start = RobotState { x: 16.0, y: 16.0, theta: 3.8, v: 1.0 };
+    let sensor = sensor();
+    let mut rng = StdRng::seed_from_u64(3);
+    for model in [Model::SimpleUnicycle, Model::Unicycle] {
+        let robot = robot(model);
+        for terminal in [false, true] {
+            let obj = Objective { robot: &robot, start, sensor: &sensor, gmm: &gmm, map: Vector2::new(20.0, 22.0), obstacles: &obstacles, params: &params, terminal };
+            let u: Vec<f64> = (0..2 * params.horizon)
+                .map(|j| match (model, j % 2) {
+                    (Model::SimpleUnicycle, 0) => rng.random_range(0.5..2.0),
+                    (Model::Unicycle, 1) => rng.random_range(-1.0..1.0),
+                    _ => rng.random_range(-0.3..0.3),
+                })
+                .collect();
+            let pos = obj.positions(&u);
+            let col = crate::planner::barrier::barrier(&obstacles, &pos, robot.dt, params.safe_distance, params.barrier_range);
+            assert!(col.is_finite() && col > 0.0, "{model:?}: the test path is in a barrier's range but outside it: {col}");
+            let (mut ga, mut gf) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+            obj.gradient(&u, &mut ga);
+            crate::planner::sqp::fd_gradient(&obj, &u, &mut gf);
+            for j in 0..u.len() {
+                assert!((ga[j] - gf[j]).abs() < 1e-6 * (1.0 + gf[j].abs()), "{model:?} terminal {terminal} input {j}: {} vs {}", ga[j], gf[j]);
+            }
+        }
+    }
+}

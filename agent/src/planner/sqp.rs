@@ -12,6 +12,9 @@ use nalgebra::{DMatrix, DVector};
 
 use super::qp::{self, QpError, Rows};
 
+/// Constraint violation accepted as solver tolerance.
+pub const FEASIBILITY_TOL: f64 = 1e-6;
+
 /// Solver settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SqpOptions {
@@ -19,6 +22,10 @@ pub struct SqpOptions {
     /// Converged when the model predicts less merit reduction than
     /// `tolerance * (1 + |f|)` or the step is shorter than `tolerance`.
     pub tolerance: f64,
+    /// Also converged when an accepted step lowers the merit by less than
+    /// `objective_tolerance * (1 + |f|)`: the MPC re-plans next step, so
+    /// digits beyond this buy nothing.
+    pub objective_tolerance: f64,
     pub qp_max_iter: u32,
     /// Wall-clock budget; checked between iterations and passed to Clarabel.
     pub time_limit: Option<Duration>,
@@ -26,7 +33,7 @@ pub struct SqpOptions {
 
 impl Default for SqpOptions {
     fn default() -> Self {
-        Self { max_iterations: 30, tolerance: 1e-6, qp_max_iter: 100, time_limit: None }
+        Self { max_iterations: 30, tolerance: 1e-6, objective_tolerance: 1e-5, qp_max_iter: 100, time_limit: None }
     }
 }
 
@@ -37,16 +44,27 @@ pub trait Problem {
     fn constraints(&self, u: &[f64], c: &mut Vec<f64>);
     /// Central finite differences unless a problem knows better.
     fn gradient(&self, u: &[f64], g: &mut [f64]) {
-        let mut x = u.to_vec();
-        for j in 0..u.len() {
-            let h = 1e-6 * (1.0 + u[j].abs());
-            x[j] = u[j] + h;
-            let fp = self.objective(&x);
-            x[j] = u[j] - h;
-            let fm = self.objective(&x);
-            x[j] = u[j];
-            g[j] = (fp - fm) / (2.0 * h);
-        }
+        fd_gradient(self, u, g);
+    }
+    /// Jacobian (m x n) of `constraints`; central differences unless a
+    /// problem knows better.
+    fn jacobian(&self, u: &[f64], m: usize) -> DMatrix<f64> {
+        fd_jacobian(self, u, m)
+    }
+}
+
+/// Central-difference gradient of the objective (also the reference the
+/// analytic gradients are tested against).
+pub fn fd_gradient<P: Problem + ?Sized>(p: &P, u: &[f64], g: &mut [f64]) {
+    let mut x = u.to_vec();
+    for j in 0..u.len() {
+        let h = 1e-6 * (1.0 + u[j].abs());
+        x[j] = u[j] + h;
+        let fp = p.objective(&x);
+        x[j] = u[j] - h;
+        let fm = p.objective(&x);
+        x[j] = u[j];
+        g[j] = (fp - fm) / (2.0 * h);
     }
 }
 
@@ -87,8 +105,8 @@ fn finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-/// Central-difference Jacobian of the constraints, row-major (m x n).
-fn jacobian(p: &impl Problem, u: &[f64], m: usize) -> DMatrix<f64> {
+/// Central-difference Jacobian of the constraints (m x n).
+pub fn fd_jacobian<P: Problem + ?Sized>(p: &P, u: &[f64], m: usize) -> DMatrix<f64> {
     let n = u.len();
     let mut jac = DMatrix::zeros(m, n);
     let (mut cp, mut cm) = (Vec::with_capacity(m), Vec::with_capacity(m));
@@ -157,14 +175,18 @@ pub fn solve(
         result.status = SqpStatus::NonFinite;
         return result;
     }
-    let mut jac = jacobian(problem, &x, m);
+    let mut jac = problem.jacobian(&x, m);
     let width: Vec<f64> = (0..n).map(|j| (upper[j] - lower[j]).max(1e-9)).collect();
     let mut radius: Vec<f64> = width.iter().map(|w| 0.5 * w).collect();
     let mut b = DMatrix::<f64>::identity(n, n);
     let mut scaled = false;
     // The l1 penalty only has to exceed the multipliers; a large one makes
-    // the merit reject good steps along curved constraints (Maratos).
-    let mut rho = 1e-3;
+    // the merit reject good steps along curved constraints (Maratos). At a
+    // solution `g = -J' lambda`, so `|g| / |J|` is the multipliers' scale:
+    // starting there saves the iterations spent raising it from far below.
+    let jmax = jac.amax();
+    let gmax = g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut rho = if m > 0 && jmax > 0.0 { (gmax / jmax).max(1e-3) } else { 1e-3 };
     let mut c_new = Vec::with_capacity(m);
     let mut g_new = vec![0.0; n];
 
@@ -240,7 +262,7 @@ pub fn solve(
                 result.status = SqpStatus::Converged;
                 return result;
             }
-            let jac_new = jacobian(problem, &x_new, m);
+            let jac_new = problem.jacobian(&x_new, m);
             // BFGS on the Lagrangian so that constraint curvature is seen.
             let lam = DVector::from_column_slice(&lambda);
             let s = DVector::from_iterator(n, (0..n).map(|j| x_new[j] - x[j]));
@@ -273,6 +295,10 @@ pub fn solve(
             result.inputs.clone_from(&x);
             result.objective = f;
             result.max_violation = violation(&c);
+            if merit - merit_new <= opts.objective_tolerance * (1.0 + f.abs()) && result.max_violation <= FEASIBILITY_TOL {
+                result.status = SqpStatus::Converged;
+                return result;
+            }
         } else {
             for r in radius.iter_mut() {
                 *r *= 0.25;

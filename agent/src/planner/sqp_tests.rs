@@ -34,7 +34,7 @@ impl Problem for NanObjective {
 }
 
 fn opts() -> SqpOptions {
-    SqpOptions { max_iterations: 100, tolerance: 1e-9, qp_max_iter: 100, time_limit: None }
+    SqpOptions { max_iterations: 100, tolerance: 1e-9, objective_tolerance: 0.0, qp_max_iter: 100, time_limit: None }
 }
 
 #[test]

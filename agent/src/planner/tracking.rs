@@ -8,12 +8,12 @@
 
 use std::time::Instant;
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Matrix2;
 
-use super::fov::Smooth;
 use super::kalman::{Kf, KfModel};
 use super::kinematics::{Robot, RobotState};
-use super::sqp::{self, Problem, SqpOptions};
+use super::sqp::{self, SqpOptions};
+use super::tracking_cost::Objective;
 use super::warm::{self, Warm};
 use super::{FallbackReason, Outcome, Plan};
 
@@ -36,6 +36,9 @@ pub struct TrackingParams {
     pub lookahead: f64,
     /// Options of each of the two sequential solves.
     pub sqp: SqpOptions,
+    /// Iteration cap of the first solve (at most `sqp.max_iterations`):
+    /// it only supplies the reference bearings of the second.
+    pub first_iterations: u32,
 }
 
 impl Default for TrackingParams {
@@ -50,52 +53,8 @@ impl Default for TrackingParams {
             half_angle: std::f64::consts::FRAC_PI_6,
             lookahead: 2.5,
             sqp: SqpOptions::default(),
+            first_iterations: 8,
         }
-    }
-}
-
-/// Eq. 4.4 for one of the two sequential steps.
-struct Objective<'a> {
-    robot: &'a Robot,
-    start: RobotState,
-    kf: &'a Kf,
-    model: &'a KfModel,
-    params: &'a TrackingParams,
-    /// `None`: first step (range factor only); `Some`: bearings per step.
-    bearings: Option<&'a [f64]>,
-}
-
-impl Objective<'_> {
-    fn smooth(&self) -> Smooth {
-        Smooth { alpha1: self.params.alpha1, alpha2: self.params.alpha2, half_angle: self.params.half_angle }
-    }
-}
-
-impl Problem for Objective<'_> {
-    fn objective(&self, u: &[f64]) -> f64 {
-        let w = self.smooth();
-        let (mut s, mut mean, mut p) = (self.start, self.kf.mean, self.kf.cov);
-        let mut cost = 0.0;
-        for (i, ui) in u.chunks_exact(2).enumerate() {
-            s = self.robot.step_raw(&s, [ui[0], ui[1]]);
-            let pos = Vector2::new(s.x, s.y);
-            mean = self.model.a * mean + self.model.bu;
-            p = self.model.predict_cov(&p);
-            let gamma = match self.bearings {
-                None => w.range_factor(pos, mean),
-                Some(b) => w.full(pos, s.theta, mean, b[i]),
-            };
-            p = self.model.update_cov(&p, gamma);
-            let aim = pos + Vector2::new(s.theta.cos(), s.theta.sin()) * self.params.lookahead;
-            cost += self.params.w1 * p.trace() + self.params.w2 * (mean - aim).norm_squared();
-        }
-        cost
-    }
-
-    fn constraints(&self, u: &[f64], c: &mut Vec<f64>) {
-        let mut states = Vec::with_capacity(u.len() / 2);
-        self.robot.rollout_raw(&self.start, u, &mut states);
-        self.robot.state_constraints(&states, c);
     }
 }
 
@@ -133,7 +92,8 @@ impl TrackingPlanner {
         }
         let (lo, hi) = warm::bounds(&self.robot, start.len());
         let mut first = Objective { robot: &self.robot, start: *state, kf, model, params: &self.params, bearings: None };
-        let r1 = sqp::solve(&first, &lo, &hi, &start, &self.params.sqp);
+        let opts1 = SqpOptions { max_iterations: self.params.sqp.max_iterations.min(self.params.first_iterations), ..self.params.sqp };
+        let r1 = sqp::solve(&first, &lo, &hi, &start, &opts1);
         if let Err(reason) = warm::accept(&r1) {
             return self.warm.fallback(&self.robot, state, reason, t0);
         }

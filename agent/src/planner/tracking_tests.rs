@@ -1,4 +1,5 @@
 use super::*;
+use nalgebra::Vector2;
 use crate::planner::fov::Sector;
 use crate::planner::kinematics::{Field, Limits, Model};
 use rand::rngs::StdRng;

@@ -8,7 +8,7 @@ use super::sqp::{SqpResult, SqpStatus};
 use super::{FallbackReason, Outcome, Plan};
 
 /// Constraint violation accepted as solver tolerance.
-pub const FEASIBILITY_TOL: f64 = 1e-6;
+pub const FEASIBILITY_TOL: f64 = super::sqp::FEASIBILITY_TOL;
 
 /// The previous solution and the fallback counter.
 pub struct Warm {
