@@ -4,6 +4,7 @@
 //! of 100 timed solves per case.
 //!
 //! `cargo bench -p agent --bench planner_b -- --warm-up-time 1 --measurement-time 3`
+//! `PLANNER_SOLVES=n` changes the number of timed solves.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -11,7 +12,7 @@ use std::time::Instant;
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use nalgebra::{Matrix2, Vector2};
 
-use agent::planner::barrier::{Obstacle, Shape};
+use agent::planner::barrier::{self, Obstacle, Shape};
 use agent::planner::gmm::{Component, Gmm};
 use agent::planner::pnd::BinarySensor;
 use agent::planner::search::{Objective, SearchParams, SearchPlanner};
@@ -50,18 +51,36 @@ fn obstacles() -> Vec<Obstacle> {
 
 const START: RobotState = RobotState { x: 16.0, y: 16.0, theta: 0.7, v: 0.0 };
 
+/// Number of timed solves per case (`PLANNER_SOLVES`, default 100).
+fn solves() -> usize {
+    std::env::var("PLANNER_SOLVES").ok().and_then(|v| v.parse().ok()).filter(|&n| n > 0).unwrap_or(100)
+}
+
 fn percentiles(h: usize, n: usize) {
     let (g, obs) = (mixture(n), obstacles());
-    let mut t: Vec<f64> = (0..100)
+    let count = solves();
+    let mut iterations = 0;
+    let mut t: Vec<f64> = (0..count)
         .map(|_| {
             let mut p = SearchPlanner::new(robot(), sensor(), SearchParams { horizon: h, ..SearchParams::default() });
             let t0 = Instant::now();
-            black_box(p.plan(&START, &g, g.components[0].mean, &obs));
-            t0.elapsed().as_secs_f64() * 1e3
+            let plan = black_box(p.plan(&START, &g, g.components[0].mean, &obs));
+            let ms = t0.elapsed().as_secs_f64() * 1e3;
+            // A fallback or a start that is already optimal would time no real solve.
+            assert!(plan.outcome.is_solved() && plan.iterations >= 2, "h {h} n {n}: {:?} after {} iterations", plan.outcome, plan.iterations);
+            iterations = plan.iterations;
+            ms
         })
         .collect();
     t.sort_by(f64::total_cmp);
-    println!("planner_b horizon {h} components {n}: median {:.3} ms, p99 {:.3} ms (100 cold solves)", t[50], t[98]);
+    let (median, p99) = (t[count / 2], t[(count * 99 / 100).min(count - 1)]);
+    println!("planner_b horizon {h} components {n}: median {median:.3} ms, p99 {p99:.3} ms ({count} cold solves, {iterations} SQP iterations)");
+}
+
+/// A path in reach of the barriers but clear of them: away from the
+/// circle, straight on at 1.5 m/s with a slight turn.
+fn clear_inputs(h: usize) -> Vec<f64> {
+    [1.5, -0.1].iter().copied().cycle().take(2 * h).collect()
 }
 
 fn bench(c: &mut Criterion) {
@@ -71,7 +90,12 @@ fn bench(c: &mut Criterion) {
             let (g, obs, r, s) = (mixture(n), obstacles(), robot(), sensor());
             let params = SearchParams { horizon: h, ..SearchParams::default() };
             let obj = Objective { robot: &r, start: START, sensor: &s, gmm: &g, map: g.components[0].mean, obstacles: &obs, params: &params, terminal: true };
-            let u: Vec<f64> = [1.5, 0.1].iter().copied().cycle().take(2 * h).collect();
+            let u = clear_inputs(h);
+            let pos = obj.positions(&u);
+            let col = barrier::barrier(&obs, &pos, r.dt, params.safe_distance, params.barrier_range);
+            // Otherwise the bench times the early return of an infinite barrier.
+            assert!(col.is_finite() && col > 0.0, "h {h}: barrier {col}");
+            assert!(obj.objective(&u).is_finite());
             cost.bench_function(BenchmarkId::new(format!("h{h}"), format!("n{n}")), |b| b.iter(|| black_box(obj.objective(black_box(&u)))));
         }
     }

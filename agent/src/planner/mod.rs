@@ -7,6 +7,7 @@
 pub mod barrier;
 pub mod fov;
 pub mod gmm;
+pub mod hessian;
 pub mod kalman;
 pub mod kinematics;
 pub mod pnd;
@@ -21,6 +22,7 @@ mod warm;
 use std::time::Duration;
 
 pub use kinematics::{Field, Limits, Model, Robot, RobotState};
+pub use hessian::HessianModel;
 pub use sqp::{SqpOptions, SqpStatus};
 
 /// Why a planner did not use the optimiser's answer.

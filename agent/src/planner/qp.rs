@@ -76,6 +76,12 @@ pub fn solve(
         verbose: false,
         max_iter,
         time_limit: time_limit.max(0.0),
+        // The SQP re-linearises after every step: a subproblem solved to
+        // 1e-7 gives the same iterates as one solved to the default 1e-8,
+        // with fewer interior-point iterations.
+        tol_gap_abs: 1e-7,
+        tol_gap_rel: 1e-7,
+        tol_feas: 1e-7,
         ..DefaultSettings::default()
     };
     let cones = [NonnegativeConeT(m)];

@@ -99,13 +99,12 @@ impl Robot {
     pub fn state_constraint_jacobian(&self, r: &Rollout) -> DMatrix<f64> {
         let per = if self.model == Model::Unicycle { 6 } else { 4 };
         let mut jac = DMatrix::zeros(per * r.states.len(), r.n);
+        // Same order as `state_constraints`.
+        const ROWS: [(usize, f64); 6] = [(X, -1.0), (X, 1.0), (Y, -1.0), (Y, 1.0), (V, -1.0), (V, 1.0)];
         for k in 0..r.states.len() {
-            let mut comps = vec![(X, -1.0), (X, 1.0), (Y, -1.0), (Y, 1.0)];
-            if self.model == Model::Unicycle {
-                comps.extend([(V, -1.0), (V, 1.0)]);
-            }
-            for (i, (c, sign)) in comps.into_iter().enumerate() {
-                for (j, d) in r.row(k, c).iter().enumerate() {
+            for (i, &(c, sign)) in ROWS[..per].iter().enumerate() {
+                // Inputs after step k do not move state k.
+                for (j, d) in r.row(k, c)[..2 * (k + 1)].iter().enumerate() {
                     jac[(per * k + i, j)] = sign * d;
                 }
             }

@@ -1,15 +1,17 @@
 //! Sequential quadratic programming over an input sequence (single
 //! shooting), shared by both planners. Each iteration solves one convex QP
-//! with Clarabel: a damped-BFGS model of the objective, the state
-//! constraints linearised, the input box, and an l-infinity trust region.
-//! Linearised constraints are elastic (slacks with an l1 penalty) so the QP
-//! is always feasible; the same l1 penalty forms the merit function that
-//! accepts or rejects steps.
+//! with Clarabel: a curvature model of the Lagrangian (differenced from
+//! the gradient, or damped BFGS), the state constraints linearised, the
+//! input box, and an l-infinity trust region. While the iterate violates a
+//! constraint the linearised ones are elastic (slacks with an l1 penalty)
+//! so the QP is always feasible; the same l1 penalty forms the merit
+//! function that accepts or rejects steps.
 
 use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector};
 
+use super::hessian::{self, HessianModel};
 use super::qp::{self, QpError, Rows};
 
 /// Constraint violation accepted as solver tolerance.
@@ -29,11 +31,12 @@ pub struct SqpOptions {
     pub qp_max_iter: u32,
     /// Wall-clock budget; checked between iterations and passed to Clarabel.
     pub time_limit: Option<Duration>,
+    pub hessian: HessianModel,
 }
 
 impl Default for SqpOptions {
     fn default() -> Self {
-        Self { max_iterations: 30, tolerance: 1e-6, objective_tolerance: 1e-5, qp_max_iter: 100, time_limit: None }
+        Self { max_iterations: 30, tolerance: 1e-6, objective_tolerance: 1e-5, qp_max_iter: 100, time_limit: None, hessian: HessianModel::Differenced }
     }
 }
 
@@ -178,7 +181,10 @@ pub fn solve(
     let mut jac = problem.jacobian(&x, m);
     let width: Vec<f64> = (0..n).map(|j| (upper[j] - lower[j]).max(1e-9)).collect();
     let mut radius: Vec<f64> = width.iter().map(|w| 0.5 * w).collect();
-    let mut b = DMatrix::<f64>::identity(n, n);
+    let mut b = match opts.hessian {
+        HessianModel::Bfgs => DMatrix::<f64>::identity(n, n),
+        HessianModel::Differenced => hessian::differenced(problem, &x, &g, &jac, &vec![0.0; m]),
+    };
     let mut scaled = false;
     // The l1 penalty only has to exceed the multipliers; a large one makes
     // the merit reject good steps along curved constraints (Maratos). At a
@@ -207,9 +213,14 @@ pub fn solve(
         let active: Vec<usize> = (0..m)
             .filter(|&i| c[i] + (0..n).map(|j| jac[(i, j)].abs() * radius[j]).sum::<f64>() > -1e-9)
             .collect();
-        let nv = n + active.len();
+        // From a feasible point the linearisation is feasible (d = 0), so
+        // the constraints can be hard: no slacks, a third smaller QP.
+        // Elastic slacks only while a constraint is violated.
+        let elastic = c.iter().any(|&v| v > 0.0);
+        let slacks = if elastic { active.len() } else { 0 };
+        let nv = n + slacks;
         let mut q = g.clone();
-        q.extend(std::iter::repeat_n(rho, active.len()));
+        q.extend(std::iter::repeat_n(rho, slacks));
         let mut rows = Rows::default();
         for j in 0..n {
             rows.push(&[(j, 1.0)], (upper[j] - x[j]).min(radius[j]));
@@ -217,9 +228,13 @@ pub fn solve(
         }
         for (k, &i) in active.iter().enumerate() {
             let mut e: Vec<(usize, f64)> = (0..n).map(|j| (j, jac[(i, j)])).collect();
-            e.push((n + k, -1.0));
+            if elastic {
+                e.push((n + k, -1.0));
+            }
             rows.push(&e, -c[i]);
-            rows.push(&[(n + k, -1.0)], 0.0);
+            if elastic {
+                rows.push(&[(n + k, -1.0)], 0.0);
+            }
         }
         let (z, duals) = match qp::solve(&b, &q, rows, opts.qp_max_iter, remaining) {
             Ok(sol) => (sol.z, sol.duals),
@@ -247,7 +262,8 @@ pub fn solve(
         // Multipliers of the linearised constraints (rows after the box).
         let mut lambda = vec![0.0; m];
         for (k, &i) in active.iter().enumerate() {
-            lambda[i] = duals.get(2 * n + 2 * k).copied().unwrap_or(0.0).max(0.0);
+            let row = if elastic { 2 * n + 2 * k } else { 2 * n + k };
+            lambda[i] = duals.get(row).copied().unwrap_or(0.0).max(0.0);
         }
         let x_new: Vec<f64> = (0..n).map(|j| (x[j] + d[j]).clamp(lower[j], upper[j])).collect();
         let f_new = problem.objective(&x_new);
@@ -269,12 +285,17 @@ pub fn solve(
             let y = DVector::from_column_slice(&g_new) - DVector::from_column_slice(&g)
                 + (jac_new.transpose() - jac.transpose()) * &lam;
             let sy = s.dot(&y);
-            if !scaled && sy > 1e-12 {
-                // Nocedal-Wright initial scaling of the identity.
-                b = DMatrix::identity(n, n) * (y.dot(&y) / sy).clamp(1e-6, 1e6);
-                scaled = true;
+            match opts.hessian {
+                HessianModel::Bfgs => {
+                    if !scaled && sy > 1e-12 {
+                        // Nocedal-Wright initial scaling of the identity.
+                        b = DMatrix::identity(n, n) * (y.dot(&y) / sy).clamp(1e-6, 1e6);
+                        scaled = true;
+                    }
+                    bfgs(&mut b, &s, &y);
+                }
+                HessianModel::Differenced => b = hessian::differenced(problem, &x_new, &g_new, &jac_new, &lambda),
             }
-            bfgs(&mut b, &s, &y);
             let grow = ratio > 0.5;
             for j in 0..n {
                 if grow && d[j].abs() >= 0.9 * radius[j] {
@@ -290,7 +311,7 @@ pub fn solve(
                 // A saturated multiplier (= rho) means the QP preferred to
                 // pay the penalty: raise it decisively.
                 let top = lam.amax();
-                rho = if top >= 0.99 * rho { 10.0 * rho } else { rho.max(2.0 * top) };
+                rho = if elastic && top >= 0.99 * rho { 10.0 * rho } else { rho.max(2.0 * top) };
             }
             result.inputs.clone_from(&x);
             result.objective = f;

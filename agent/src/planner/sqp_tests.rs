@@ -34,7 +34,7 @@ impl Problem for NanObjective {
 }
 
 fn opts() -> SqpOptions {
-    SqpOptions { max_iterations: 100, tolerance: 1e-9, objective_tolerance: 0.0, qp_max_iter: 100, time_limit: None }
+    SqpOptions { max_iterations: 100, tolerance: 1e-9, objective_tolerance: 0.0, qp_max_iter: 100, time_limit: None, hessian: HessianModel::Differenced }
 }
 
 #[test]
@@ -66,4 +66,14 @@ fn forced_failures_end_cleanly() {
 
     let r = solve(&NanObjective, &[-3.0; 2], &[3.0; 2], &[0.0, 0.0], &opts());
     assert_eq!(r.status, SqpStatus::NonFinite);
+}
+
+#[test]
+fn bfgs_model_also_converges() {
+    let o = SqpOptions { hessian: HessianModel::Bfgs, ..opts() };
+    let r = solve(&Circle, &[-3.0, -3.0], &[3.0, 3.0], &[-1.0, 0.0], &o);
+    assert_eq!(r.status, SqpStatus::Converged, "{r:?}");
+    assert!((r.inputs[0] - 1.0).abs() < 1e-4 && (r.inputs[1] - 1.0).abs() < 1e-4, "{r:?}");
+    let r = solve(&Rosenbrock, &[-2.0, -2.0], &[0.5, 2.0], &[-1.5, 1.5], &o);
+    assert!((r.inputs[0] - 0.5).abs() < 1e-4 && (r.inputs[1] - 0.25).abs() < 1e-3, "{r:?}");
 }
