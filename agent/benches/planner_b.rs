@@ -33,7 +33,9 @@ fn sensor() -> BinarySensor {
 }
 
 fn mixture(n: usize) -> Gmm {
-    let centres = [(22.0, 20.0), (15.0, 25.0), (25.0, 12.0), (12.0, 12.0)];
+    // Within reach of the horizon: far mass leaves J_pnd flat between the
+    // thresholds and the solve stops at its start.
+    let centres = [(22.0, 20.0), (18.0, 23.0), (23.0, 15.0), (13.0, 19.0)];
     Gmm {
         components: centres[..n]
             .iter()

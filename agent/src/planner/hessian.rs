@@ -30,8 +30,6 @@ fn lagrangian_gradient(g: &[f64], jac: &DMatrix<f64>, lambda: &[f64]) -> DVector
 /// `g` and the Jacobian `jac`), symmetrised and convexified.
 pub fn differenced(p: &(impl Problem + ?Sized), x: &[f64], g: &[f64], jac: &DMatrix<f64>, lambda: &[f64]) -> DMatrix<f64> {
     let n = x.len();
-    let m = lambda.len();
-    let with_constraints = lambda.iter().any(|&l| l != 0.0);
     let base = lagrangian_gradient(g, jac, lambda);
     let mut h = DMatrix::zeros(n, n);
     let mut xp = x.to_vec();
@@ -39,10 +37,11 @@ pub fn differenced(p: &(impl Problem + ?Sized), x: &[f64], g: &[f64], jac: &DMat
     for j in 0..n {
         let step = 1e-5 * (1.0 + x[j].abs());
         xp[j] = x[j] + step;
-        p.gradient(&xp, &mut gp);
-        let lg = if with_constraints { lagrangian_gradient(&gp, &p.jacobian(&xp, m), lambda) } else { DVector::from_column_slice(&gp) };
+        p.lagrangian_gradient(&xp, lambda, &mut gp);
         xp[j] = x[j];
-        h.set_column(j, &((lg - &base) / step));
+        for i in 0..n {
+            h[(i, j)] = (gp[i] - base[i]) / step;
+        }
     }
     convexify(&((&h + h.transpose()) * 0.5))
 }

@@ -41,6 +41,30 @@ impl Rows {
     }
 }
 
+/// The rows as a CSC matrix by a counting sort on the column (rows were
+/// pushed in order, so each column comes out sorted by row). Entries in
+/// columns beyond `n` are dropped.
+fn csc(m: usize, n: usize, rows: &Rows) -> CscMatrix<f64> {
+    let mut colptr = vec![0usize; n + 1];
+    for &c in rows.col.iter().filter(|&&c| c < n) {
+        colptr[c + 1] += 1;
+    }
+    for j in 0..n {
+        colptr[j + 1] += colptr[j];
+    }
+    let nnz = colptr[n];
+    let (mut rowval, mut nzval) = (vec![0usize; nnz], vec![0.0; nnz]);
+    let mut next = colptr.clone();
+    for ((&r, &c), &v) in rows.idx.iter().zip(&rows.col).zip(&rows.val) {
+        if c < n {
+            rowval[next[c]] = r;
+            nzval[next[c]] = v;
+            next[c] += 1;
+        }
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
 /// Primal point and the multipliers of the rows (`>= 0`).
 pub struct QpSolution {
     pub z: Vec<f64>,
@@ -57,21 +81,24 @@ pub fn solve(
     time_limit: f64,
 ) -> Result<QpSolution, QpError> {
     let n = q.len();
-    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-    for j in 0..p.ncols() {
-        for i in 0..=j {
-            let v = p[(i, j)];
-            if v != 0.0 {
-                pi.push(i);
-                pj.push(j);
-                pv.push(v);
+    // Clarabel reads only the upper triangle of P in CSC; walking columns
+    // then rows gives that order directly, with no triplet sort.
+    let (mut pcol, mut prow, mut pval) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..n {
+        if j < p.ncols() {
+            for i in 0..=j {
+                let v = p[(i, j)];
+                if v != 0.0 {
+                    prow.push(i);
+                    pval.push(v);
+                }
             }
         }
+        pcol.push(prow.len());
     }
-    // Clarabel reads only the upper triangle of P in CSC.
-    let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+    let pm = CscMatrix::new(n, n, pcol, prow, pval);
     let m = rows.b.len();
-    let am = CscMatrix::new_from_triplets(m, n, rows.idx, rows.col, rows.val);
+    let am = csc(m, n, &rows);
     let settings = DefaultSettings::<f64> {
         verbose: false,
         max_iter,
@@ -82,6 +109,7 @@ pub fn solve(
         tol_gap_abs: 1e-7,
         tol_gap_rel: 1e-7,
         tol_feas: 1e-7,
+        iterative_refinement_enable: false,
         ..DefaultSettings::default()
     };
     let cones = [NonnegativeConeT(m)];

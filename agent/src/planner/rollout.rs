@@ -7,6 +7,10 @@ use nalgebra::DMatrix;
 
 use super::kinematics::{Model, Robot, RobotState};
 
+/// Component and sign of each state constraint of one step, in the order
+/// of `state_constraints`.
+const ROWS: [(usize, f64); 6] = [(X, -1.0), (X, 1.0), (Y, -1.0), (Y, 1.0), (V, -1.0), (V, 1.0)];
+
 /// State components in the order of the sensitivity rows.
 pub const X: usize = 0;
 pub const Y: usize = 1;
@@ -94,13 +98,24 @@ impl Robot {
         Rollout { states, jac, n }
     }
 
+    /// Adds `J' lambda` of `state_constraints` on this rollout to `g`
+    /// without forming `J`.
+    pub fn add_constraint_adjoint(&self, r: &Rollout, lambda: &[f64], g: &mut [f64]) {
+        let per = if self.model == Model::Unicycle { 6 } else { 4 };
+        for k in 0..r.states.len() {
+            for (i, &(c, sign)) in ROWS[..per].iter().enumerate() {
+                if let Some(&l) = lambda.get(per * k + i) {
+                    r.accumulate(k, c, sign * l, g);
+                }
+            }
+        }
+    }
+
     /// Jacobian (m x n) of `state_constraints` on this rollout: each
     /// constraint is plus or minus one state component.
     pub fn state_constraint_jacobian(&self, r: &Rollout) -> DMatrix<f64> {
         let per = if self.model == Model::Unicycle { 6 } else { 4 };
         let mut jac = DMatrix::zeros(per * r.states.len(), r.n);
-        // Same order as `state_constraints`.
-        const ROWS: [(usize, f64); 6] = [(X, -1.0), (X, 1.0), (Y, -1.0), (Y, 1.0), (V, -1.0), (V, 1.0)];
         for k in 0..r.states.len() {
             for (i, &(c, sign)) in ROWS[..per].iter().enumerate() {
                 // Inputs after step k do not move state k.
@@ -149,6 +164,11 @@ mod tests {
                         assert!((ro.row(k, c)[j] - fd[c]).abs() < 1e-7, "{model:?} state {k} comp {c} input {j}");
                     }
                 }
+                let lambda: Vec<f64> = (0..cj.nrows()).map(|i| 0.1 * i as f64 - 0.7).collect();
+                let mut jl = vec![0.0; inputs.len()];
+                r.add_constraint_adjoint(&ro, &lambda, &mut jl);
+                let want = cj.transpose() * nalgebra::DVector::from_column_slice(&lambda);
+                assert!((jl[j] - want[j]).abs() < 1e-12, "{model:?} adjoint input {j}");
                 let (mut ca, mut cb) = (Vec::new(), Vec::new());
                 r.state_constraints(&a, &mut ca);
                 r.state_constraints(&b, &mut cb);

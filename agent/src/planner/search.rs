@@ -12,7 +12,7 @@ use super::barrier::{self, Obstacle};
 use super::gmm::Gmm;
 use super::kinematics::{Robot, RobotState};
 use super::pnd::{self, BinarySensor};
-use super::rollout::{X, Y};
+use super::rollout::{Rollout, X, Y};
 use super::sqp::{self, Problem, SqpOptions};
 use super::warm::{self, Warm};
 use super::{FallbackReason, Plan};
@@ -93,30 +93,9 @@ impl Objective<'_> {
     pub fn non_detection(&self, u: &[f64]) -> f64 {
         pnd::non_detection(self.gmm, self.sensor, &self.positions(u))
     }
-}
 
-impl Problem for Objective<'_> {
-    fn objective(&self, u: &[f64]) -> f64 {
-        let pos = self.positions(u);
-        let p = &self.params;
-        let col = barrier::barrier(self.obstacles, &pos, self.robot.dt, p.safe_distance, p.barrier_range);
-        if !col.is_finite() {
-            return f64::INFINITY;
-        }
-        let mut cost = p.w1 * pnd::non_detection(self.gmm, self.sensor, &pos) + p.w2 * col;
-        if self.terminal {
-            if let Some(last) = pos.last() {
-                // Smoothed norm: differentiable at the MAP itself.
-                cost += p.w3 * ((last - self.map).norm_squared() + 1e-4).sqrt();
-            }
-        }
-        cost
-    }
-
-    /// Exact: the closed form, barrier and terminal term differentiated
-    /// by position, chained through the rollout sensitivities.
-    fn gradient(&self, u: &[f64], g: &mut [f64]) {
-        let ro = self.robot.rollout_sensitivity(&self.start, u);
+    /// The gradient given the rollout and its sensitivities.
+    fn gradient_on(&self, ro: &Rollout, g: &mut [f64]) {
         let pos: Vec<Vector2<f64>> = ro.states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
         let p = &self.params;
         let mut dcol = vec![Vector2::zeros(); pos.len()];
@@ -142,7 +121,37 @@ impl Problem for Objective<'_> {
             ro.accumulate(k, Y, d.y, g);
         }
     }
+}
 
+impl Problem for Objective<'_> {
+    fn objective(&self, u: &[f64]) -> f64 {
+        let pos = self.positions(u);
+        let p = &self.params;
+        let col = barrier::barrier(self.obstacles, &pos, self.robot.dt, p.safe_distance, p.barrier_range);
+        if !col.is_finite() {
+            return f64::INFINITY;
+        }
+        let mut cost = p.w1 * pnd::non_detection(self.gmm, self.sensor, &pos) + p.w2 * col;
+        if self.terminal {
+            if let Some(last) = pos.last() {
+                // Smoothed norm: differentiable at the MAP itself.
+                cost += p.w3 * ((last - self.map).norm_squared() + 1e-4).sqrt();
+            }
+        }
+        cost
+    }
+
+    /// Exact: the closed form, barrier and terminal term differentiated
+    /// by position, chained through the rollout sensitivities.
+    fn gradient(&self, u: &[f64], g: &mut [f64]) {
+        self.gradient_on(&self.robot.rollout_sensitivity(&self.start, u), g);
+    }
+
+    fn lagrangian_gradient(&self, u: &[f64], lambda: &[f64], g: &mut [f64]) {
+        let ro = self.robot.rollout_sensitivity(&self.start, u);
+        self.gradient_on(&ro, g);
+        self.robot.add_constraint_adjoint(&ro, lambda, g);
+    }
     fn constraints(&self, u: &[f64], c: &mut Vec<f64>) {
         let mut states = Vec::with_capacity(u.len() / 2);
         self.robot.rollout_raw(&self.start, u, &mut states);

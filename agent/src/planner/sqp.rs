@@ -54,6 +54,16 @@ pub trait Problem {
     fn jacobian(&self, u: &[f64], m: usize) -> DMatrix<f64> {
         fd_jacobian(self, u, m)
     }
+    /// `g = grad f + J' lambda`, the gradient of the Lagrangian.
+    fn lagrangian_gradient(&self, u: &[f64], lambda: &[f64], g: &mut [f64]) {
+        self.gradient(u, g);
+        if lambda.iter().any(|&l| l != 0.0) {
+            let jl = self.jacobian(u, lambda.len()).transpose() * DVector::from_column_slice(lambda);
+            for (gj, v) in g.iter_mut().zip(jl.iter()) {
+                *gj += v;
+            }
+        }
+    }
 }
 
 /// Central-difference gradient of the objective (also the reference the
@@ -227,7 +237,8 @@ pub fn solve(
             rows.push(&[(j, -1.0)], -((lower[j] - x[j]).max(-radius[j])));
         }
         for (k, &i) in active.iter().enumerate() {
-            let mut e: Vec<(usize, f64)> = (0..n).map(|j| (j, jac[(i, j)])).collect();
+            // Structural zeros (later inputs do not move earlier states) stay out of the KKT system.
+            let mut e: Vec<(usize, f64)> = (0..n).map(|j| (j, jac[(i, j)])).filter(|e| e.1 != 0.0).collect();
             if elastic {
                 e.push((n + k, -1.0));
             }

@@ -53,7 +53,7 @@ impl Default for TrackingParams {
             half_angle: std::f64::consts::FRAC_PI_6,
             lookahead: 2.5,
             sqp: SqpOptions::default(),
-            first_iterations: 8,
+            first_iterations: 3,
         }
     }
 }

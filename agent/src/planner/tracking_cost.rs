@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, Matrix2, Vector2};
 use super::fov::Smooth;
 use super::kalman::{Kf, KfModel};
 use super::kinematics::{Robot, RobotState};
-use super::rollout::{THETA, X, Y};
+use super::rollout::{Rollout, THETA, X, Y};
 use super::sqp::Problem;
 use super::tracking::TrackingParams;
 
@@ -52,34 +52,12 @@ impl Objective<'_> {
             }
         }
     }
-}
 
-impl Problem for Objective<'_> {
-    fn objective(&self, u: &[f64]) -> f64 {
-        let w = self.smooth();
-        let (mut s, mut mean, mut p) = (self.start, self.kf.mean, self.kf.cov);
-        let mut cost = 0.0;
-        for (i, ui) in u.chunks_exact(2).enumerate() {
-            s = self.robot.step_raw(&s, [ui[0], ui[1]]);
-            let pos = Vector2::new(s.x, s.y);
-            mean = self.model.a * mean + self.model.bu;
-            p = self.model.predict_cov(&p);
-            let gamma = match self.bearings {
-                None => w.range_factor(pos, mean),
-                Some(b) => w.full(pos, s.theta, mean, b[i]),
-            };
-            p = self.model.update_cov(&p, gamma);
-            let aim = pos + Vector2::new(s.theta.cos(), s.theta.sin()) * self.params.lookahead;
-            cost += self.params.w1 * p.trace() + self.params.w2 * (mean - aim).norm_squared();
-        }
-        cost
-    }
-
-    fn gradient(&self, u: &[f64], g: &mut [f64]) {
+    /// The gradient given the rollout and its sensitivities.
+    fn gradient_on(&self, ro: &Rollout, g: &mut [f64]) {
         let w = self.smooth();
         let (w1, w2, la) = (self.params.w1, self.params.w2, self.params.lookahead);
         let m = self.model;
-        let ro = self.robot.rollout_sensitivity(&self.start, u);
         let h = ro.states.len();
         let mut tape = Vec::with_capacity(h);
         // Direct derivatives by (x, y, theta) of each state.
@@ -119,6 +97,38 @@ impl Problem for Objective<'_> {
             ro.accumulate(i, Y, d[1], g);
             ro.accumulate(i, THETA, d[2], g);
         }
+    }
+}
+
+impl Problem for Objective<'_> {
+    fn objective(&self, u: &[f64]) -> f64 {
+        let w = self.smooth();
+        let (mut s, mut mean, mut p) = (self.start, self.kf.mean, self.kf.cov);
+        let mut cost = 0.0;
+        for (i, ui) in u.chunks_exact(2).enumerate() {
+            s = self.robot.step_raw(&s, [ui[0], ui[1]]);
+            let pos = Vector2::new(s.x, s.y);
+            mean = self.model.a * mean + self.model.bu;
+            p = self.model.predict_cov(&p);
+            let gamma = match self.bearings {
+                None => w.range_factor(pos, mean),
+                Some(b) => w.full(pos, s.theta, mean, b[i]),
+            };
+            p = self.model.update_cov(&p, gamma);
+            let aim = pos + Vector2::new(s.theta.cos(), s.theta.sin()) * self.params.lookahead;
+            cost += self.params.w1 * p.trace() + self.params.w2 * (mean - aim).norm_squared();
+        }
+        cost
+    }
+
+    fn gradient(&self, u: &[f64], g: &mut [f64]) {
+        self.gradient_on(&self.robot.rollout_sensitivity(&self.start, u), g);
+    }
+
+    fn lagrangian_gradient(&self, u: &[f64], lambda: &[f64], g: &mut [f64]) {
+        let ro = self.robot.rollout_sensitivity(&self.start, u);
+        self.gradient_on(&ro, g);
+        self.robot.add_constraint_adjoint(&ro, lambda, g);
     }
 
     fn constraints(&self, u: &[f64], c: &mut Vec<f64>) {
