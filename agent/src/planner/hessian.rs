@@ -1,6 +1,6 @@
-//! The SQP's curvature model when it is not built up by BFGS: the Hessian
-//! of the Lagrangian by forward differences of its gradient (cheap once
-//! the gradient is analytic), made positive definite for the convex QP.
+//! The SQP's curvature models: damped BFGS updates, or the Hessian of the
+//! Lagrangian by forward differences of its gradient (cheap once the
+//! gradient is analytic), made positive definite for the convex QP.
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
@@ -15,6 +15,23 @@ pub enum HessianModel {
     /// Differenced Lagrangian gradient (`n` extra gradient and Jacobian
     /// evaluations per accepted step): Newton steps from the first iteration.
     Differenced,
+}
+
+/// Powell-damped BFGS update, keeping `b` positive definite.
+pub fn bfgs(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
+    let bs = &*b * s;
+    let sbs = s.dot(&bs);
+    let sy = s.dot(y);
+    if sbs <= 1e-16 || !sbs.is_finite() || !sy.is_finite() {
+        return;
+    }
+    let theta = if sy >= 0.2 * sbs { 1.0 } else { 0.8 * sbs / (sbs - sy) };
+    let r = y * theta + &bs * (1.0 - theta);
+    let sr = s.dot(&r);
+    if sr <= 1e-16 {
+        return;
+    }
+    *b += &r * r.transpose() / sr - &bs * bs.transpose() / sbs;
 }
 
 /// `g + J' lambda`.

@@ -11,7 +11,8 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector};
 
-use super::hessian::{self, HessianModel};
+pub use super::fd::{fd_gradient, fd_jacobian};
+use super::hessian::{self, bfgs, HessianModel};
 use super::qp::{self, QpError, Rows};
 
 /// Constraint violation accepted as solver tolerance.
@@ -66,21 +67,6 @@ pub trait Problem {
     }
 }
 
-/// Central-difference gradient of the objective (also the reference the
-/// analytic gradients are tested against).
-pub fn fd_gradient<P: Problem + ?Sized>(p: &P, u: &[f64], g: &mut [f64]) {
-    let mut x = u.to_vec();
-    for j in 0..u.len() {
-        let h = 1e-6 * (1.0 + u[j].abs());
-        x[j] = u[j] + h;
-        let fp = p.objective(&x);
-        x[j] = u[j] - h;
-        let fm = p.objective(&x);
-        x[j] = u[j];
-        g[j] = (fp - fm) / (2.0 * h);
-    }
-}
-
 /// How a solve ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SqpStatus {
@@ -116,45 +102,6 @@ fn l1_violation(c: &[f64]) -> f64 {
 
 fn finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
-}
-
-/// Central-difference Jacobian of the constraints (m x n).
-pub fn fd_jacobian<P: Problem + ?Sized>(p: &P, u: &[f64], m: usize) -> DMatrix<f64> {
-    let n = u.len();
-    let mut jac = DMatrix::zeros(m, n);
-    let (mut cp, mut cm) = (Vec::with_capacity(m), Vec::with_capacity(m));
-    let mut x = u.to_vec();
-    for j in 0..n {
-        let h = 1e-6 * (1.0 + u[j].abs());
-        x[j] = u[j] + h;
-        cp.clear();
-        p.constraints(&x, &mut cp);
-        x[j] = u[j] - h;
-        cm.clear();
-        p.constraints(&x, &mut cm);
-        x[j] = u[j];
-        for i in 0..m.min(cp.len()).min(cm.len()) {
-            jac[(i, j)] = (cp[i] - cm[i]) / (2.0 * h);
-        }
-    }
-    jac
-}
-
-/// Powell-damped BFGS update, keeping `b` positive definite.
-fn bfgs(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
-    let bs = &*b * s;
-    let sbs = s.dot(&bs);
-    let sy = s.dot(y);
-    if sbs <= 1e-16 || !sbs.is_finite() || !sy.is_finite() {
-        return;
-    }
-    let theta = if sy >= 0.2 * sbs { 1.0 } else { 0.8 * sbs / (sbs - sy) };
-    let r = y * theta + &bs * (1.0 - theta);
-    let sr = s.dot(&r);
-    if sr <= 1e-16 {
-        return;
-    }
-    *b += &r * r.transpose() / sr - &bs * bs.transpose() / sbs;
 }
 
 /// Minimises `problem` over `lower <= u <= upper` from `start`.
