@@ -5,20 +5,25 @@
 //! Pure library: the runtime calls `plan` once per step.
 
 pub mod barrier;
+pub mod fd;
 pub mod fov;
 pub mod gmm;
+pub mod hessian;
 pub mod kalman;
 pub mod kinematics;
 pub mod pnd;
 pub mod qp;
+pub mod rollout;
 pub mod search;
 pub mod sqp;
 pub mod tracking;
+pub mod tracking_cost;
 mod warm;
 
 use std::time::Duration;
 
 pub use kinematics::{Field, Limits, Model, Robot, RobotState};
+pub use hessian::HessianModel;
 pub use sqp::{SqpOptions, SqpStatus};
 
 /// Why a planner did not use the optimiser's answer.

@@ -1,16 +1,22 @@
 //! Sequential quadratic programming over an input sequence (single
 //! shooting), shared by both planners. Each iteration solves one convex QP
-//! with Clarabel: a damped-BFGS model of the objective, the state
-//! constraints linearised, the input box, and an l-infinity trust region.
-//! Linearised constraints are elastic (slacks with an l1 penalty) so the QP
-//! is always feasible; the same l1 penalty forms the merit function that
-//! accepts or rejects steps.
+//! with Clarabel: a curvature model of the Lagrangian (differenced from
+//! the gradient, or damped BFGS), the state constraints linearised, the
+//! input box, and an l-infinity trust region. While the iterate violates a
+//! constraint the linearised ones are elastic (slacks with an l1 penalty)
+//! so the QP is always feasible; the same l1 penalty forms the merit
+//! function that accepts or rejects steps.
 
 use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector};
 
+pub use super::fd::{fd_gradient, fd_jacobian};
+use super::hessian::{self, bfgs, HessianModel};
 use super::qp::{self, QpError, Rows};
+
+/// Constraint violation accepted as solver tolerance.
+pub const FEASIBILITY_TOL: f64 = 1e-6;
 
 /// Solver settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,14 +25,19 @@ pub struct SqpOptions {
     /// Converged when the model predicts less merit reduction than
     /// `tolerance * (1 + |f|)` or the step is shorter than `tolerance`.
     pub tolerance: f64,
+    /// Also converged when an accepted step lowers the merit by less than
+    /// `objective_tolerance * (1 + |f|)`: the MPC re-plans next step, so
+    /// digits beyond this buy nothing.
+    pub objective_tolerance: f64,
     pub qp_max_iter: u32,
     /// Wall-clock budget; checked between iterations and passed to Clarabel.
     pub time_limit: Option<Duration>,
+    pub hessian: HessianModel,
 }
 
 impl Default for SqpOptions {
     fn default() -> Self {
-        Self { max_iterations: 30, tolerance: 1e-6, qp_max_iter: 100, time_limit: None }
+        Self { max_iterations: 30, tolerance: 1e-6, objective_tolerance: 1e-5, qp_max_iter: 100, time_limit: None, hessian: HessianModel::Differenced }
     }
 }
 
@@ -37,15 +48,21 @@ pub trait Problem {
     fn constraints(&self, u: &[f64], c: &mut Vec<f64>);
     /// Central finite differences unless a problem knows better.
     fn gradient(&self, u: &[f64], g: &mut [f64]) {
-        let mut x = u.to_vec();
-        for j in 0..u.len() {
-            let h = 1e-6 * (1.0 + u[j].abs());
-            x[j] = u[j] + h;
-            let fp = self.objective(&x);
-            x[j] = u[j] - h;
-            let fm = self.objective(&x);
-            x[j] = u[j];
-            g[j] = (fp - fm) / (2.0 * h);
+        fd_gradient(self, u, g);
+    }
+    /// Jacobian (m x n) of `constraints`; central differences unless a
+    /// problem knows better.
+    fn jacobian(&self, u: &[f64], m: usize) -> DMatrix<f64> {
+        fd_jacobian(self, u, m)
+    }
+    /// `g = grad f + J' lambda`, the gradient of the Lagrangian.
+    fn lagrangian_gradient(&self, u: &[f64], lambda: &[f64], g: &mut [f64]) {
+        self.gradient(u, g);
+        if lambda.iter().any(|&l| l != 0.0) {
+            let jl = self.jacobian(u, lambda.len()).transpose() * DVector::from_column_slice(lambda);
+            for (gj, v) in g.iter_mut().zip(jl.iter()) {
+                *gj += v;
+            }
         }
     }
 }
@@ -87,45 +104,6 @@ fn finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-/// Central-difference Jacobian of the constraints, row-major (m x n).
-fn jacobian(p: &impl Problem, u: &[f64], m: usize) -> DMatrix<f64> {
-    let n = u.len();
-    let mut jac = DMatrix::zeros(m, n);
-    let (mut cp, mut cm) = (Vec::with_capacity(m), Vec::with_capacity(m));
-    let mut x = u.to_vec();
-    for j in 0..n {
-        let h = 1e-6 * (1.0 + u[j].abs());
-        x[j] = u[j] + h;
-        cp.clear();
-        p.constraints(&x, &mut cp);
-        x[j] = u[j] - h;
-        cm.clear();
-        p.constraints(&x, &mut cm);
-        x[j] = u[j];
-        for i in 0..m.min(cp.len()).min(cm.len()) {
-            jac[(i, j)] = (cp[i] - cm[i]) / (2.0 * h);
-        }
-    }
-    jac
-}
-
-/// Powell-damped BFGS update, keeping `b` positive definite.
-fn bfgs(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
-    let bs = &*b * s;
-    let sbs = s.dot(&bs);
-    let sy = s.dot(y);
-    if sbs <= 1e-16 || !sbs.is_finite() || !sy.is_finite() {
-        return;
-    }
-    let theta = if sy >= 0.2 * sbs { 1.0 } else { 0.8 * sbs / (sbs - sy) };
-    let r = y * theta + &bs * (1.0 - theta);
-    let sr = s.dot(&r);
-    if sr <= 1e-16 {
-        return;
-    }
-    *b += &r * r.transpose() / sr - &bs * bs.transpose() / sbs;
-}
-
 /// Minimises `problem` over `lower <= u <= upper` from `start`.
 pub fn solve(
     problem: &impl Problem,
@@ -157,14 +135,21 @@ pub fn solve(
         result.status = SqpStatus::NonFinite;
         return result;
     }
-    let mut jac = jacobian(problem, &x, m);
+    let mut jac = problem.jacobian(&x, m);
     let width: Vec<f64> = (0..n).map(|j| (upper[j] - lower[j]).max(1e-9)).collect();
     let mut radius: Vec<f64> = width.iter().map(|w| 0.5 * w).collect();
-    let mut b = DMatrix::<f64>::identity(n, n);
+    let mut b = match opts.hessian {
+        HessianModel::Bfgs => DMatrix::<f64>::identity(n, n),
+        HessianModel::Differenced => hessian::differenced(problem, &x, &g, &jac, &vec![0.0; m]),
+    };
     let mut scaled = false;
     // The l1 penalty only has to exceed the multipliers; a large one makes
-    // the merit reject good steps along curved constraints (Maratos).
-    let mut rho = 1e-3;
+    // the merit reject good steps along curved constraints (Maratos). At a
+    // solution `g = -J' lambda`, so `|g| / |J|` is the multipliers' scale:
+    // starting there saves the iterations spent raising it from far below.
+    let jmax = jac.amax();
+    let gmax = g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut rho = if m > 0 && jmax > 0.0 { (gmax / jmax).max(1e-3) } else { 1e-3 };
     let mut c_new = Vec::with_capacity(m);
     let mut g_new = vec![0.0; n];
 
@@ -185,19 +170,29 @@ pub fn solve(
         let active: Vec<usize> = (0..m)
             .filter(|&i| c[i] + (0..n).map(|j| jac[(i, j)].abs() * radius[j]).sum::<f64>() > -1e-9)
             .collect();
-        let nv = n + active.len();
+        // From a feasible point the linearisation is feasible (d = 0), so
+        // the constraints can be hard: no slacks, a third smaller QP.
+        // Elastic slacks only while a constraint is violated.
+        let elastic = c.iter().any(|&v| v > 0.0);
+        let slacks = if elastic { active.len() } else { 0 };
+        let nv = n + slacks;
         let mut q = g.clone();
-        q.extend(std::iter::repeat_n(rho, active.len()));
+        q.extend(std::iter::repeat_n(rho, slacks));
         let mut rows = Rows::default();
         for j in 0..n {
             rows.push(&[(j, 1.0)], (upper[j] - x[j]).min(radius[j]));
             rows.push(&[(j, -1.0)], -((lower[j] - x[j]).max(-radius[j])));
         }
         for (k, &i) in active.iter().enumerate() {
-            let mut e: Vec<(usize, f64)> = (0..n).map(|j| (j, jac[(i, j)])).collect();
-            e.push((n + k, -1.0));
+            // Structural zeros (later inputs do not move earlier states) stay out of the KKT system.
+            let mut e: Vec<(usize, f64)> = (0..n).map(|j| (j, jac[(i, j)])).filter(|e| e.1 != 0.0).collect();
+            if elastic {
+                e.push((n + k, -1.0));
+            }
             rows.push(&e, -c[i]);
-            rows.push(&[(n + k, -1.0)], 0.0);
+            if elastic {
+                rows.push(&[(n + k, -1.0)], 0.0);
+            }
         }
         let (z, duals) = match qp::solve(&b, &q, rows, opts.qp_max_iter, remaining) {
             Ok(sol) => (sol.z, sol.duals),
@@ -225,7 +220,8 @@ pub fn solve(
         // Multipliers of the linearised constraints (rows after the box).
         let mut lambda = vec![0.0; m];
         for (k, &i) in active.iter().enumerate() {
-            lambda[i] = duals.get(2 * n + 2 * k).copied().unwrap_or(0.0).max(0.0);
+            let row = if elastic { 2 * n + 2 * k } else { 2 * n + k };
+            lambda[i] = duals.get(row).copied().unwrap_or(0.0).max(0.0);
         }
         let x_new: Vec<f64> = (0..n).map(|j| (x[j] + d[j]).clamp(lower[j], upper[j])).collect();
         let f_new = problem.objective(&x_new);
@@ -240,19 +236,24 @@ pub fn solve(
                 result.status = SqpStatus::Converged;
                 return result;
             }
-            let jac_new = jacobian(problem, &x_new, m);
+            let jac_new = problem.jacobian(&x_new, m);
             // BFGS on the Lagrangian so that constraint curvature is seen.
             let lam = DVector::from_column_slice(&lambda);
             let s = DVector::from_iterator(n, (0..n).map(|j| x_new[j] - x[j]));
             let y = DVector::from_column_slice(&g_new) - DVector::from_column_slice(&g)
                 + (jac_new.transpose() - jac.transpose()) * &lam;
             let sy = s.dot(&y);
-            if !scaled && sy > 1e-12 {
-                // Nocedal-Wright initial scaling of the identity.
-                b = DMatrix::identity(n, n) * (y.dot(&y) / sy).clamp(1e-6, 1e6);
-                scaled = true;
+            match opts.hessian {
+                HessianModel::Bfgs => {
+                    if !scaled && sy > 1e-12 {
+                        // Nocedal-Wright initial scaling of the identity.
+                        b = DMatrix::identity(n, n) * (y.dot(&y) / sy).clamp(1e-6, 1e6);
+                        scaled = true;
+                    }
+                    bfgs(&mut b, &s, &y);
+                }
+                HessianModel::Differenced => b = hessian::differenced(problem, &x_new, &g_new, &jac_new, &lambda),
             }
-            bfgs(&mut b, &s, &y);
             let grow = ratio > 0.5;
             for j in 0..n {
                 if grow && d[j].abs() >= 0.9 * radius[j] {
@@ -268,11 +269,15 @@ pub fn solve(
                 // A saturated multiplier (= rho) means the QP preferred to
                 // pay the penalty: raise it decisively.
                 let top = lam.amax();
-                rho = if top >= 0.99 * rho { 10.0 * rho } else { rho.max(2.0 * top) };
+                rho = if elastic && top >= 0.99 * rho { 10.0 * rho } else { rho.max(2.0 * top) };
             }
             result.inputs.clone_from(&x);
             result.objective = f;
             result.max_violation = violation(&c);
+            if merit - merit_new <= opts.objective_tolerance * (1.0 + f.abs()) && result.max_violation <= FEASIBILITY_TOL {
+                result.status = SqpStatus::Converged;
+                return result;
+            }
         } else {
             for r in radius.iter_mut() {
                 *r *= 0.25;
