@@ -10,7 +10,7 @@ use nalgebra::{DMatrix, Matrix2, Vector2};
 
 use super::barrier::{self, Obstacle};
 use super::gmm::Gmm;
-use super::kinematics::{Robot, RobotState};
+use super::kinematics::{Model, Robot, RobotState};
 use super::pnd::{self, BinarySensor};
 use super::rollout::{Rollout, X, Y};
 use super::sqp::{self, Problem, SqpOptions};
@@ -199,6 +199,27 @@ impl SearchPlanner {
         out
     }
 
+    /// Inputs that turn towards `target` at the full turn rate and drive
+    /// at a speed scaled by how well the robot faces it.
+    fn pursuit(&self, state: &RobotState, target: Vector2<f64>) -> Vec<f64> {
+        let (lo, hi) = self.robot.input_bounds();
+        let mut s = *state;
+        let mut out = Vec::with_capacity(2 * self.warm.horizon);
+        for _ in 0..self.warm.horizon {
+            let error = crate::sensor::wrap_angle((target.y - s.y).atan2(target.x - s.x) - s.theta);
+            let omega = (error / self.robot.dt).clamp(-self.robot.limits.omega_max, self.robot.limits.omega_max);
+            let speed = self.robot.limits.v_max * error.cos().max(0.0);
+            let u = match self.robot.model {
+                Model::SimpleUnicycle => [speed.clamp(lo[0], hi[0]), omega.clamp(lo[1], hi[1])],
+                // Unicycle: [omega, a], accelerate towards the wanted speed.
+                Model::Unicycle => [omega.clamp(lo[0], hi[0]), ((speed - s.v) / self.robot.dt).clamp(lo[1], hi[1])],
+            };
+            s = self.robot.step(&s, u);
+            out.extend_from_slice(&u);
+        }
+        out
+    }
+
     /// One MPC step from `state` on the mixture belief `gmm` with MAP `map`.
     pub fn plan(&mut self, state: &RobotState, gmm: &Gmm, map: Vector2<f64>, obstacles: &[Obstacle]) -> Plan {
         let t0 = Instant::now();
@@ -225,6 +246,23 @@ impl SearchPlanner {
             .iter()
             .any(|o| !(barrier::margin(&o.shape, &o.position, &here[0], self.params.safe_distance) > 0.0));
         let found = if inside { None } else { candidates.iter().find(|u| obj.objective(u).is_finite()).cloned() };
+        // The terminal switch is decided on the warm start; then SQP starts
+        // from the best of the candidates. A robot that stopped facing away
+        // from the MAP sits at a stationary point of the plan (turning on
+        // the spot moves no planned position), which only a start that
+        // turns and drives, like the pursuit of the MAP, gets it out of.
+        let found = found.map(|first| {
+            let j = obj.non_detection(&first);
+            obj.terminal = j < self.params.pnd_threshold || j > self.params.reach_threshold;
+            let mut starts = candidates.clone();
+            starts.push(self.pursuit(state, map));
+            starts
+                .into_iter()
+                .map(|u| (obj.objective(&u), u))
+                .filter(|(f, _)| f.is_finite())
+                .min_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal))
+                .map_or(first, |(_, u)| u)
+        });
         let Some(start) = found else {
             // Every start is inside a barrier: drive where the smallest
             // margin over the horizon is largest.
@@ -240,8 +278,6 @@ impl SearchPlanner {
                 .unwrap_or_else(|| self.warm.stop(&self.robot, state));
             return self.warm.fallback_with(&self.robot, state, best, FallbackReason::InfeasibleStart, t0);
         };
-        let j = obj.non_detection(&start);
-        obj.terminal = j < self.params.pnd_threshold || j > self.params.reach_threshold;
         let (lo, hi) = warm::bounds(&self.robot, start.len());
         let r = sqp::solve(&obj, &lo, &hi, &start, &self.params.sqp);
         match warm::accept(&r) {
