@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 
 use super::metrics::Curve;
 use super::plans::{PlanAgentSummary, Plans};
+use crate::score::planning::percentile;
 
 /// tr(P) per tracking robot, at the steps it has one.
 pub fn trace_p(plans: &Plans) -> BTreeMap<u16, Curve> {
@@ -70,15 +71,6 @@ pub fn compute(plans: &Plans) -> Vec<PlanAgentSummary> {
             }
         })
         .collect()
-}
-
-/// Nearest-rank percentile of sorted samples.
-fn percentile(sorted: &[u32], q: f64) -> Option<u32> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let rank = (q * sorted.len() as f64).ceil() as usize;
-    sorted.get(rank.clamp(1, sorted.len()) - 1).copied()
 }
 
 #[cfg(test)]

@@ -113,8 +113,8 @@ impl PlanScores {
     }
 }
 
-/// Nearest-rank percentile of sorted samples.
-fn percentile(sorted: &[u32], q: f64) -> Option<u32> {
+/// Nearest-rank percentile of sorted samples (the report uses it too).
+pub fn percentile(sorted: &[u32], q: f64) -> Option<u32> {
     if sorted.is_empty() {
         return None;
     }
