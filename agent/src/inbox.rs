@@ -1,6 +1,9 @@
 //! The receiving side of the links: what arrived is decoded, validated and
-//! gated by the link set here, so the filters only ever see messages that a
-//! real network with that topology would have delivered (DBF.md section 1).
+//! gated by the link set here, and nowhere else, so the filters only ever
+//! see messages that a real network with that topology would have delivered
+//! (ALGORITHMS.md section 1). A step's buffers travel over the links of the
+//! step before (`tick.links_in`); the rounds of a consensus happen within a
+//! step, over its links to live peers (`tick.links_in_now`).
 
 use protocol::agent_to_agent::{AgentMessage, Payload};
 use protocol::agent_to_orchestrator::Inbox;
@@ -8,7 +11,7 @@ use protocol::orchestrator_to_agent::{ClockMode, Tick};
 use protocol::validate::{check_agent_message, Context, Invalid};
 use protocol::{decode, AgentId};
 
-use crate::transport::Arrival;
+use transport::Arrival;
 
 /// A message that may be fused, with its size on the wire.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,7 +64,7 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
             held.push(arrival);
             continue;
         }
-        if message.payloads.iter().any(|p| matches!(p, Payload::Cbdf { .. })) {
+        if message.payloads.iter().any(|p| p.round().is_some()) {
             stats.wrong_step += 1;
             continue;
         }
@@ -89,6 +92,34 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
     }
     accepted.sort_by_key(|a| (a.from, a.message.header.step));
     Sorted { accepted, held }
+}
+
+/// What an arrival during the rounds of step `tick.header.step` is.
+#[derive(Debug)]
+pub enum RoundArrival {
+    /// A valid round message of this step over a link that is up now.
+    Round { from: AgentId, round: u32, payload: Payload, bytes: usize },
+    /// A round message of this step over a link that is down: dropped.
+    LinkDown,
+    /// A round message of another step, or invalid: dropped.
+    Stale,
+    /// Not a round message: the rounds leave it for the next step.
+    Other,
+}
+
+/// Sorts one arrival during the rounds of a step.
+pub fn sort_round(arrival: &Arrival, tick: &Tick, ctx: &Context) -> RoundArrival {
+    let Ok(mut message) = decode::<AgentMessage>(&arrival.bytes) else { return RoundArrival::Other };
+    let Some(round) = message.payloads.first().and_then(Payload::round) else { return RoundArrival::Other };
+    if message.header.step != tick.header.step || check_agent_message(&message, ctx, arrival.owner).is_err() {
+        return RoundArrival::Stale;
+    }
+    if !tick.links_in_now.contains(&arrival.owner) {
+        return RoundArrival::LinkDown;
+    }
+    let payload = message.payloads.swap_remove(0);
+    let bytes = protocol::codec::encoded_len(&payload);
+    RoundArrival::Round { from: arrival.owner, round, payload, bytes }
 }
 
 #[cfg(test)]

@@ -1,22 +1,15 @@
-//! One robot of the swarm, as a library so that tests and the orchestrator's
-//! centralised baseline share the exact same sensor and filter code.
+//! One robot of the swarm as a library, so that tests and test programs
+//! (the saboteur) run the exact agent the binary runs.
 //!
-//! The estimation layers (`sensor`, `filter`, `dbf`) never see the topology
-//! or the truth: they see readings and what arrived. `inbox` is where the
-//! link set is enforced; `runtime` is the step loop; `transport` moves bytes.
-//! `planner` holds the MPC planners of chapter 4 as a pure library;
-//! `mission` runs one on the robot's own belief every step.
+//! `runtime` is the step loop (receive -> observe -> fuse -> plan -> send);
+//! `inbox` is the one place the link set is enforced; `rounds` carries the
+//! consensus rounds of estimators that have them; `mission` runs a planner
+//! on the robot's own belief every step. What a robot believes is the
+//! `estimation` crate's, how it plans is `planning`'s, how bytes move is
+//! `transport`'s.
 
-pub mod belief;
-pub mod consensus;
-pub mod dbf;
-pub mod estimator;
-pub mod filter;
 pub mod inbox;
 pub mod mission;
-pub mod planner;
 pub mod process;
 pub mod rounds;
 pub mod runtime;
-pub mod sensor;
-pub mod transport;

@@ -8,8 +8,8 @@ use anyhow::{Context, Result};
 use protocol::orchestrator_to_agent::AgentSpec;
 
 use crate::runtime::{self, Exit};
-use crate::transport::ports::IoxPorts;
-use crate::transport::Transport;
+use transport::ports::IoxPorts;
+use transport::Transport;
 
 /// Logging to stderr, filtered by `RUST_LOG` (default: warnings).
 pub fn init_tracing() {

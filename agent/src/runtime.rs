@@ -5,21 +5,22 @@ use std::time::Duration;
 
 use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading};
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
-use protocol::orchestrator_to_agent::{AgentSpec, Command, EstimatorKind, Tick};
+use protocol::model::EstimatorKind;
+use protocol::orchestrator_to_agent::{AgentSpec, Command, Tick};
 use protocol::validate::{check_command, Context};
 use protocol::{decode, encode, Header};
 use rand::rngs::StdRng;
 use tracing::{debug, info, info_span, warn};
 
-use crate::belief;
-use crate::consensus::Cbdf;
-use crate::rounds;
-use crate::estimator::{self, Estimator};
-use crate::filter::grid::Grid;
-use crate::inbox;
+use estimation::belief;
+use estimation::estimator::{self, Estimator};
+use estimation::filter::grid::Grid;
+use estimation::sensor;
+use transport::{Arrival, Transport, TransportError, Wake};
+
+use crate::inbox::{self, Accepted};
 use crate::mission::Mission;
-use crate::sensor;
-use crate::transport::{Transport, TransportError, Wake};
+use crate::rounds::{self, Exchanged};
 
 /// How often an idle agent checks that its orchestrator is still there.
 const IDLE_CHECK: Duration = Duration::from_secs(1);
@@ -40,11 +41,11 @@ pub struct Agent {
     grid: Grid,
     ctx: Context,
     rng: StdRng,
+    /// In the spec's order, except that those with rounds come last: their
+    /// rounds follow everyone's step.
     estimators: Vec<Box<dyn Estimator>>,
-    /// CbDF, when the scenario runs it: it talks in rounds, not buffers.
-    consensus: Option<Cbdf>,
     /// Messages that arrived early, for the next step.
-    held: Vec<crate::transport::Arrival>,
+    held: Vec<Arrival>,
     /// The planner, for a robot that moves itself.
     mission: Option<Mission>,
 }
@@ -59,13 +60,11 @@ pub struct StepOutput {
 #[derive(Debug, thiserror::Error)]
 pub enum AgentError {
     #[error("grid: {0}")]
-    Grid(#[from] crate::filter::GridError),
+    Grid(#[from] estimation::filter::GridError),
     #[error("estimator: {0}")]
-    Estimator(#[from] crate::estimator::EstimatorError),
+    Estimator(#[from] estimation::estimator::EstimatorError),
     #[error("agent id {agent} in a swarm of {n}")]
     Id { agent: u16, n: usize },
-    #[error("consensus: {0}")]
-    Consensus(#[from] crate::consensus::CbdfError),
     #[error("mission: {0}")]
     Mission(#[from] crate::mission::MissionError),
 }
@@ -74,7 +73,7 @@ pub enum AgentError {
 #[derive(Debug, thiserror::Error)]
 pub enum StepFailure {
     #[error(transparent)]
-    Filter(#[from] crate::dbf::StepError),
+    Filter(#[from] estimation::dbf::StepError),
     #[error(transparent)]
     Transport(#[from] TransportError),
 }
@@ -93,16 +92,11 @@ impl Agent {
             last_step: spec.steps,
         };
         let rng = sensor::agent_rng(spec.seed, spec.agent);
-        let estimators = spec
-            .estimators
-            .iter()
-            .filter(|&&k| k != EstimatorKind::Cbdf)
-            .map(|&k| estimator::build(k, &spec, &grid))
-            .collect::<Result<Vec<_>, _>>()?;
-        let consensus =
-            if spec.estimators.contains(&EstimatorKind::Cbdf) { Some(Cbdf::new(&spec, &grid)?) } else { None };
+        let mut estimators =
+            spec.estimators.iter().map(|&k| estimator::build(k, &spec, &grid)).collect::<Result<Vec<_>, _>>()?;
+        estimators.sort_by_key(|e| e.rounds() > 0);
         let mission = Mission::new(&spec, &grid)?;
-        Ok(Self { spec, grid, ctx, rng, estimators, consensus, held: Vec::new(), mission })
+        Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new(), mission })
     }
 
     pub fn context(&self) -> &Context {
@@ -113,93 +107,116 @@ impl Agent {
         Header { swarm: self.spec.swarm, sender: self.spec.agent, step }
     }
 
-    /// One step: `arrivals` is everything that came in since the last one.
     /// One step: `arrivals` is everything that came in since the last one;
-    /// `transport` carries the consensus rounds, if CbDF runs.
-    pub fn step(
-        &mut self,
-        tick: &Tick,
-        mut arrivals: Vec<crate::transport::Arrival>,
-        transport: &mut dyn Transport,
-    ) -> Result<StepOutput, StepFailure> {
+    /// `transport` carries the rounds of estimators that have them.
+    pub fn step(&mut self, tick: &Tick, arrivals: Vec<Arrival>, transport: &mut dyn Transport) -> Result<StepOutput, StepFailure> {
         let k = tick.header.step;
         let mut stats = Inbox::default();
+
+        // Receive: what the links delivered, gated by the inbox.
+        let mut arrivals = arrivals;
         arrivals.splice(0..0, std::mem::take(&mut self.held));
         let sorted = inbox::sort(arrivals, tick, &self.ctx, self.spec.clock, &mut stats);
         self.held = sorted.held;
-        let accepted = sorted.accepted;
 
-        // Checked in `new`: the own id indexes the sensors.
-        let own_sensor = &self.spec.sensors[usize::from(self.spec.agent)];
-        let readings: Vec<TargetReading> = tick
-            .truth
-            .iter()
-            .enumerate()
-            .filter_map(|(t, &target)| {
-                let target_id = u16::try_from(t).ok()?;
-                let reading = sensor::observe(own_sensor, tick.pose, target, &mut self.rng);
-                Some(TargetReading { target: target_id, reading })
-            })
-            .collect();
+        // Observe: the own sensor on the truth it was sent.
+        let readings = self.observe(tick);
         let own = Pair { agent: self.spec.agent, step: k, pose: tick.pose, readings: readings.clone() };
 
+        // Fuse: every estimator's step, then the rounds of those that have them.
+        let mut received_bytes = Vec::with_capacity(self.estimators.len());
+        let mut diverged = Vec::with_capacity(self.estimators.len());
+        for est in &mut self.estimators {
+            let received = of_kind(&sorted.accepted, est.kind());
+            received_bytes.push(received.iter().map(|p| protocol::codec::encoded_len(*p)).sum::<usize>());
+            diverged.push(est.step(k, &own, &received)?);
+        }
+        let header = self.header(k);
+        let mut exchanged = vec![Exchanged::default(); self.estimators.len()];
+        for (est, x) in self.estimators.iter_mut().zip(&mut exchanged) {
+            if est.rounds() > 0 {
+                *x = rounds::exchange(est.as_mut(), tick, header, &self.ctx, transport, &mut self.held, &mut stats)?;
+            }
+        }
         let mut payloads = Vec::with_capacity(self.estimators.len());
         let mut estimates = Vec::new();
-        for est in &mut self.estimators {
-            let kind = est.kind();
-            let received: Vec<&Payload> = accepted
-                .iter()
-                .flat_map(|a| a.message.payloads.iter())
-                .filter(|p| p.kind() == kind)
-                .collect();
-            let recv_bytes: usize = received.iter().map(|p| protocol::codec::encoded_len(*p)).sum();
-            let diverged = est.step(k, &own, &received)?;
+        for (i, est) in self.estimators.iter().enumerate() {
             let payload = est.payload();
-            let cb_bytes = protocol::codec::encoded_len(&payload);
-            let sent_bytes = cb_bytes * tick.links_out.len();
-            for (t, &truth) in tick.truth.iter().enumerate() {
-                let Ok(target) = u16::try_from(t) else { break };
-                let Some(pdf) = est.posterior(target) else { continue };
-                let diverged = diverged.get(t).copied().unwrap_or(false);
-                estimates.push(Estimate {
-                    cb_pairs: saturate(est.cb_pairs()),
-                    cb_bytes: saturate(cb_bytes),
-                    stored_lag: est.stored_lag(k),
-                    lost_pairs: u32::try_from(est.lost_pairs()).unwrap_or(u32::MAX),
-                    sent_bytes: saturate(sent_bytes),
-                    recv_bytes: saturate(recv_bytes),
-                    ..belief::estimate(kind, target, pdf, &self.grid, Some(truth), diverged, tick.want_pdf)
-                });
-            }
-            payloads.push(payload);
-        }
-        if let Some(cbdf) = self.consensus.as_mut() {
-            let diverged = cbdf.local_update(&own);
-            let header = Header { swarm: self.spec.swarm, sender: self.spec.agent, step: k };
-            let x = rounds::exchange(cbdf, tick, header, &self.ctx, transport, &mut self.held, &mut stats)?;
-            for (t, &truth) in tick.truth.iter().enumerate() {
-                let (Ok(target), Some(pdf)) = (u16::try_from(t), cbdf.posterior(t)) else { continue };
-                let diverged = diverged.get(t).copied().unwrap_or(false);
-                estimates.push(Estimate {
-                    cb_bytes: saturate(x.payload_bytes),
-                    sent_bytes: saturate(x.sent_bytes),
-                    recv_bytes: saturate(x.recv_bytes),
-                    ..belief::estimate(EstimatorKind::Cbdf, target, pdf, &self.grid, Some(truth), diverged, tick.want_pdf)
-                });
-            }
+            let step_bytes = payload.as_ref().map_or(0, protocol::codec::encoded_len);
+            let figures = Figures {
+                cb_bytes: if payload.is_some() { step_bytes } else { exchanged[i].payload_bytes },
+                sent_bytes: step_bytes * tick.links_out.len() + exchanged[i].sent_bytes,
+                recv_bytes: received_bytes[i] + exchanged[i].recv_bytes,
+            };
+            estimates.extend(self.estimates(est.as_ref(), tick, &diverged[i], figures));
+            payloads.extend(payload);
         }
         if estimates.iter().any(|e| e.diverged) {
             warn!(step = k, "a filter found no cell consistent with its evidence and kept its PDF");
         }
-        // Planning comes last: it uses this step's fused beliefs.
+
+        // Plan: on this step's fused beliefs.
         let plan = self.mission.as_mut().map(|m| {
             let _span = info_span!("plan").entered();
             m.step(tick, &readings, &self.estimators, &self.grid)
         });
+
+        // Send: the buffers for the neighbours, the report for the orchestrator.
         let message = encode(&AgentMessage { header: self.header(k), payloads });
         let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan };
         Ok(StepOutput { message, report })
     }
+
+    /// The own sensor's reading of every target.
+    fn observe(&mut self, tick: &Tick) -> Vec<TargetReading> {
+        // Checked in `new`: the own id indexes the sensors.
+        let own_sensor = &self.spec.sensors[usize::from(self.spec.agent)];
+        tick.truth
+            .iter()
+            .enumerate()
+            .filter_map(|(t, &target)| {
+                let target = u16::try_from(t).ok().map(|id| (id, target))?;
+                Some(TargetReading { target: target.0, reading: sensor::observe(own_sensor, tick.pose, target.1, &mut self.rng) })
+            })
+            .collect()
+    }
+
+    /// What `est` reports of every target this step.
+    fn estimates(&self, est: &dyn Estimator, tick: &Tick, diverged: &[bool], figures: Figures) -> Vec<Estimate> {
+        let k = tick.header.step;
+        tick.truth
+            .iter()
+            .enumerate()
+            .filter_map(|(t, &truth)| {
+                let target = u16::try_from(t).ok()?;
+                let pdf = est.posterior(target)?;
+                let diverged = diverged.get(t).copied().unwrap_or(false);
+                Some(Estimate {
+                    cb_pairs: saturate(est.cb_pairs()),
+                    cb_bytes: saturate(figures.cb_bytes),
+                    stored_lag: est.stored_lag(k),
+                    lost_pairs: u32::try_from(est.lost_pairs()).unwrap_or(u32::MAX),
+                    sent_bytes: saturate(figures.sent_bytes),
+                    recv_bytes: saturate(figures.recv_bytes),
+                    ..belief::estimate(est.kind(), target, pdf, &self.grid, Some(truth), diverged, tick.want_pdf)
+                })
+            })
+            .collect()
+    }
+}
+
+/// An estimator's traffic of one step, in bytes: what it sends per link
+/// per exchange, and all it sent and received.
+#[derive(Debug, Clone, Copy)]
+struct Figures {
+    cb_bytes: usize,
+    sent_bytes: usize,
+    recv_bytes: usize,
+}
+
+/// The payloads of `kind` among the accepted messages, by sender.
+fn of_kind(accepted: &[Accepted], kind: EstimatorKind) -> Vec<&Payload> {
+    accepted.iter().flat_map(|a| a.message.payloads.iter()).filter(|p| p.kind() == kind).collect()
 }
 
 fn saturate(n: usize) -> u32 {

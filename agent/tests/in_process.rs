@@ -4,9 +4,10 @@
 use std::time::Duration;
 
 use agent::runtime;
-use agent::transport::memory::Hub;
+use transport::memory::Hub;
 use protocol::agent_to_orchestrator::{Report, Upward};
-use protocol::orchestrator_to_agent::{AgentSpec, ClockMode, Command, EstimatorKind, FifoOptions, Tick, TargetModel, TransportLimits};
+use protocol::model::{EstimatorKind, FifoOptions, TargetModel};
+use protocol::orchestrator_to_agent::{AgentSpec, ClockMode, Command, Tick, TransportLimits};
 use protocol::sensor::{SensorDomain, SensorModel, SensorSpec};
 use protocol::{decode, encode, GridSpec, Header, Pose, SwarmId, Vec2};
 

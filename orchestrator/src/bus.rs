@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use agent::transport::iox::{self, BytesPublisher, BytesSubscriber, SendError, SetupError, Svc};
+use transport::iox::{self, BytesPublisher, BytesSubscriber, SendError, SetupError, Svc};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;

@@ -3,13 +3,11 @@
 
 pub mod baseline;
 pub mod bus;
-pub mod clean;
 pub mod clock;
 pub mod config;
 pub mod control;
 pub mod fds;
 pub mod links;
-pub mod record;
 pub mod report;
 pub mod run;
 pub mod scenario;

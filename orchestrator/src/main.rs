@@ -10,17 +10,15 @@ use cli::{Cli, Command};
 
 fn main() -> ExitCode {
     let result = match Cli::parse().command {
-        // The agent sets up its own logging and exit codes.
-        Command::Agent => return agent::process::main(),
         Command::Run(args) => {
-            agent::process::init_tracing();
+            init_tracing();
             cli::run::main(&args)
         }
         Command::Check(args) => cli::check::main(&args),
         Command::Ctl(args) => cli::ctl::main(&args),
         Command::Report(args) => cli::report::main(&args),
         Command::Clean(args) => {
-            agent::process::init_tracing();
+            init_tracing();
             cli::clean::main(&args)
         }
     };
@@ -31,4 +29,11 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Logging to stderr, filtered by `RUST_LOG` (default: warnings).
+fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
 }

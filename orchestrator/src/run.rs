@@ -13,7 +13,7 @@ use tokio::sync::oneshot;
 use crate::bus::Bus;
 use crate::clock::{self, Clock, ClockError};
 use crate::control::server::Server;
-use crate::record::{Record, RecordError};
+use record::{Record, RecordError};
 use crate::scenario::Scenario;
 use crate::supervise::{AgentProgram, ClockInput, SpawnError, Supervisor, SupervisorRequest};
 
@@ -51,7 +51,7 @@ pub enum RunError {
     #[error(transparent)]
     FdLimit(crate::fds::FdLimitError),
     #[error("cannot find the agent program: {0}")]
-    Program(std::io::Error),
+    Program(#[from] crate::supervise::LocateError),
     #[error("the clock thread failed: {0}")]
     Thread(String),
     #[error("no agent got to step 1; their logs are in {0}")]
@@ -107,7 +107,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let n = scenario.n_robots();
     let limits = clock::limits(n, &scenario);
     crate::fds::raise_for(n).map_err(RunError::FdLimit)?;
-    let program = AgentProgram::locate().map_err(RunError::Program)?;
+    let program = AgentProgram::locate()?;
     let dir = opts.out.clone();
     let record = Record::create(&dir)?;
     let log_dir = dir.join("logs");
@@ -160,7 +160,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
                 outcome.record.event(outcome.steps_completed, "stale_nodes_removed", json!({ "count": cleaned }))?;
             }
             drop(outcome.bus);
-            let leftovers = crate::clean::remove_run(swarm);
+            let leftovers = transport::clean::remove_run(swarm);
             if leftovers > 0 {
                 tracing::debug!(leftovers, "removed the run's remaining shared-memory files");
             }

@@ -5,9 +5,8 @@
 use std::time::Duration;
 
 use protocol::control::Action;
-use protocol::orchestrator_to_agent::{
-    AgentSpec, EstimatorKind, FifoOptions, TargetModel, TransportLimits,
-};
+use protocol::model::{EstimatorKind, FifoOptions, TargetModel};
+use protocol::orchestrator_to_agent::{AgentSpec, TransportLimits};
 use protocol::planning::{
     Mission, ObstacleShape, ObstacleSpec, PlannerSpec, RobotKinematics, RobotLimits, RobotModel, SqpOptions,
 };

@@ -36,30 +36,34 @@ pub enum SupervisorRequest {
     Restart { agent: AgentId, spec: Vec<u8> },
 }
 
-/// How agents are started: the `agent` binary beside `swarm`, or `swarm`
-/// itself in agent mode (`swarm agent`, named `agent` in `ps`) - still one
-/// process per robot. The sibling is used only when it is at least as new
-/// as `swarm`: after `cargo run --bin swarm` it may be missing, and after a
-/// partial rebuild it may be stale, speaking an older protocol; `swarm`
-/// itself always carries the agent code it was built with.
+/// How agents are started: the `agent` binary beside `swarm` (the two are
+/// built together by `cargo build`), or the program `SWARM_AGENT_BIN` names.
+/// `swarm` never runs the agent's code itself: it does not link it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AgentProgram {
     pub path: PathBuf,
     pub args: Vec<String>,
 }
 
+/// Why no agent program can be found.
+#[derive(Debug, thiserror::Error)]
+pub enum LocateError {
+    #[error("cannot tell where swarm itself is: {0}")]
+    CurrentExe(std::io::Error),
+    #[error("there is no agent program at {0} (build the whole workspace: cargo build --release; or set SWARM_AGENT_BIN)")]
+    Missing(PathBuf),
+}
+
 impl AgentProgram {
-    pub fn locate() -> std::io::Result<Self> {
+    pub fn locate() -> Result<Self, LocateError> {
         if let Some(path) = std::env::var_os("SWARM_AGENT_BIN") {
             return Ok(Self { path: path.into(), args: vec![] });
         }
-        let me = std::env::current_exe()?;
-        let sibling = me.with_file_name("agent");
-        let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
-        match (modified(&sibling), modified(&me)) {
-            (Some(agent), Some(swarm)) if agent >= swarm => Ok(Self { path: sibling, args: vec![] }),
-            _ => Ok(Self { path: me, args: vec!["agent".into()] }),
+        let sibling = std::env::current_exe().map_err(LocateError::CurrentExe)?.with_file_name("agent");
+        if !sibling.is_file() {
+            return Err(LocateError::Missing(sibling));
         }
+        Ok(Self { path: sibling, args: vec![] })
     }
 }
 

@@ -15,7 +15,8 @@ use orchestrator::links::switching::{fig3_12, Order};
 use orchestrator::links::{fjsc, Network, Topology};
 use orchestrator::scenario::Scenario;
 use orchestrator::world::{Motion, World};
-use protocol::orchestrator_to_agent::{ClockMode, EstimatorKind};
+use protocol::model::EstimatorKind;
+use protocol::orchestrator_to_agent::ClockMode;
 use protocol::sensor::SensorModel;
 use protocol::Vec2;
 

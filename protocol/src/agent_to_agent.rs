@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::orchestrator_to_agent::EstimatorKind;
+use crate::model::EstimatorKind;
 use crate::sensor::Reading;
 use crate::{AgentId, Header, Pose, Step, TargetId};
 
@@ -90,6 +90,15 @@ impl Payload {
             | Payload::LifoPf(pairs)
             | Payload::FifoPf { pairs, .. } => pairs,
             Payload::Cbdf { .. } => &[],
+        }
+    }
+
+    /// The consensus round a payload belongs to; `None` for the buffers,
+    /// which are sent once per step.
+    pub fn round(&self) -> Option<u32> {
+        match self {
+            Payload::Cbdf { round, .. } => Some(*round),
+            _ => None,
         }
     }
 

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::agent_to_agent::TargetReading;
-use crate::orchestrator_to_agent::EstimatorKind;
+use crate::model::EstimatorKind;
 use crate::{Header, Pose, TargetId, Vec2};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

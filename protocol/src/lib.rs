@@ -15,6 +15,7 @@ pub mod agent_to_orchestrator;
 pub mod codec;
 pub mod common;
 pub mod control;
+pub mod model;
 pub mod orchestrator_to_agent;
 pub mod planning;
 pub mod sensor;

@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::orchestrator_to_agent::EstimatorKind;
+use crate::model::EstimatorKind;
 use crate::{Pose, Vec2};
 
 /// Robot kinematics (dissertation section 2.3.1), forward Euler with `dt`.

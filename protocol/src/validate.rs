@@ -101,7 +101,7 @@ fn check_pair(p: &Pair, ctx: &Context, message_step: Step) -> Result<(), Invalid
 /// A message that passes [`check_header`] and this is safe to fuse.
 pub fn check_agent_message(m: &AgentMessage, ctx: &Context, owner: u16) -> Result<(), Invalid> {
     check_header(&m.header, ctx, owner)?;
-    at_most("payloads", m.payloads.len(), crate::orchestrator_to_agent::EstimatorKind::ALL.len())?;
+    at_most("payloads", m.payloads.len(), crate::model::EstimatorKind::ALL.len())?;
     for payload in &m.payloads {
         // The particle-filter payloads carry the same buffers as their grid
         // twins and are held to the same bounds.
@@ -178,7 +178,7 @@ fn check_report(r: &Report, ctx: &Context, owner: u16) -> Result<(), Invalid> {
     at_most(
         "estimates",
         r.estimates.len(),
-        ctx.n_targets * crate::orchestrator_to_agent::EstimatorKind::ALL.len(),
+        ctx.n_targets * crate::model::EstimatorKind::ALL.len(),
     )?;
     for e in &r.estimates {
         if usize::from(e.target) >= ctx.n_targets {
@@ -232,7 +232,7 @@ pub fn check_upward(u: &Upward, ctx: &Context, owner: u16) -> Result<(), Invalid
 mod tests {
     use super::*;
     use crate::agent_to_orchestrator::{Estimate, Inbox};
-    use crate::orchestrator_to_agent::EstimatorKind;
+    use crate::model::EstimatorKind;
     use crate::sensor::Reading;
     use crate::{Pose, Vec2};
 

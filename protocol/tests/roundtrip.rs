@@ -4,7 +4,8 @@
 use proptest::prelude::*;
 use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading, TrackRow};
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
-use protocol::orchestrator_to_agent::{Command, EstimatorKind, Tick};
+use protocol::model::EstimatorKind;
+use protocol::orchestrator_to_agent::{Command, Tick};
 use protocol::planning::{KalmanState, PlanReport};
 use protocol::sensor::Reading;
 use protocol::control::{ControlReply, ControlRequest};

@@ -42,17 +42,17 @@ fn broken_configs_are_refused_naming_the_key() {
 /// process on the machine could, and sends garbage and a well-formed
 /// message of another swarm.
 fn inject(swarm_id: SwarmId, n: usize) {
-    let node = agent::transport::iox::node(swarm_id, "injector", SignalHandlingMode::Disabled).unwrap();
+    let node = transport::iox::node(swarm_id, "injector", SignalHandlingMode::Disabled).unwrap();
     let limits = protocol::orchestrator_to_agent::TransportLimits { max_message_bytes: 1 << 16, subscriber_buffer: 4 };
     let name = protocol::service::agent_buffer(swarm_id, 2);
-    let publisher = agent::transport::iox::publisher(&node, &name, n, n - 1, &limits).unwrap();
+    let publisher = transport::iox::publisher(&node, &name, n, n - 1, &limits).unwrap();
     let foreign = encode(&AgentMessage {
         header: Header { swarm: SwarmId(swarm_id.0 ^ 1), sender: 2, step: 3 },
         payloads: vec![],
     });
     for _ in 0..3 {
-        agent::transport::iox::send_bytes(&publisher, b"\x01garbage that is not a message").unwrap();
-        agent::transport::iox::send_bytes(&publisher, &foreign).unwrap();
+        transport::iox::send_bytes(&publisher, b"\x01garbage that is not a message").unwrap();
+        transport::iox::send_bytes(&publisher, &foreign).unwrap();
         std::thread::sleep(Duration::from_millis(150));
     }
 }

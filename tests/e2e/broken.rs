@@ -10,7 +10,6 @@ use std::sync::Mutex;
 
 use crate::common::*;
 
-pub const SABOTEUR: &str = env!("CARGO_BIN_EXE_swarm-saboteur");
 /// The broken robot: the last of `broken-ring6.toml`.
 pub const BROKEN: u64 = 5;
 pub const STEPS: u32 = 20;
@@ -23,7 +22,8 @@ pub fn broken_config(test: &str, args: Option<&[&str]>, extra: &str) -> PathBuf 
     let mut text = std::fs::read_to_string(repo().join("tests/e2e/configs/broken-ring6.toml")).unwrap();
     if let Some(args) = args {
         let quoted: Vec<String> = args.iter().map(|a| format!("{a:?}")).collect();
-        text.push_str(&format!("program = {SABOTEUR:?}\nargs = [{}]\n", quoted.join(", ")));
+        let saboteur = sibling("swarm-saboteur");
+        text.push_str(&format!("program = {saboteur:?}\nargs = [{}]\n", quoted.join(", ")));
     }
     text.push_str(extra);
     let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("e2e").join(format!("{test}.toml"));

@@ -8,6 +8,16 @@ use std::time::{Duration, Instant};
 
 pub const SWARM: &str = env!("CARGO_BIN_EXE_swarm");
 
+/// A program of another workspace package (`agent`, `swarm-saboteur`):
+/// cargo builds every member's binaries into the folder of `swarm` (each
+/// package that holds one has an integration test, which makes `cargo
+/// test` link it), but can only name the binaries of this package.
+pub fn sibling(name: &str) -> PathBuf {
+    let path = Path::new(SWARM).with_file_name(name);
+    assert!(path.is_file(), "{} is missing: build the whole workspace (cargo test --workspace)", path.display());
+    path
+}
+
 /// Every file (and the `pdf/` folder) RECORD.md promises.
 pub const RECORD_FILES: [&str; 9] = [
     "run.json",

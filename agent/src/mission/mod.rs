@@ -16,9 +16,9 @@ use protocol::planning::{Mission as MissionSpec, PlanReport, PlannerSpec, RobotM
 use protocol::sensor::SensorModel;
 use protocol::{Pose, Vec2};
 
-use crate::estimator::Estimator;
-use crate::filter::grid::Grid;
-use crate::planner::{self, Field, Limits, Model, Outcome, Plan, Robot, RobotState};
+use estimation::estimator::Estimator;
+use estimation::filter::grid::Grid;
+use planning::{Field, Limits, Model, Outcome, Plan, Robot, RobotState};
 
 /// Why a mission cannot start.
 #[derive(Debug, thiserror::Error)]
@@ -26,7 +26,7 @@ pub enum MissionError {
     #[error("the {planner} planner needs a {needs} sensor, this robot has {has}")]
     Sensor { planner: &'static str, needs: &'static str, has: &'static str },
     #[error("the search plans on estimator {0:?}, which this agent does not run")]
-    NoEstimator(protocol::orchestrator_to_agent::EstimatorKind),
+    NoEstimator(protocol::model::EstimatorKind),
 }
 
 pub struct Mission {
@@ -98,7 +98,7 @@ struct Decided {
 
 fn report(plan: &Plan, next: RobotState, fallbacks: u32, extra: Extra) -> PlanReport {
     PlanReport {
-        next: Pose { x: next.x, y: next.y, theta: crate::sensor::wrap_angle(next.theta) },
+        next: Pose { x: next.x, y: next.y, theta: estimation::sensor::wrap_angle(next.theta) },
         speed: next.v,
         input: plan.input,
         planned: plan.states.iter().map(|s| Vec2::new(s.x, s.y)).collect(),
@@ -132,11 +132,11 @@ fn robot(m: &MissionSpec, grid: &Grid) -> Robot {
     }
 }
 
-fn sqp(s: &SqpSpec) -> planner::SqpOptions {
-    planner::SqpOptions {
+fn sqp(s: &SqpSpec) -> planning::SqpOptions {
+    planning::SqpOptions {
         max_iterations: s.max_iterations,
         tolerance: s.tolerance,
         time_limit: (s.time_limit_ms > 0).then(|| Duration::from_millis(u64::from(s.time_limit_ms))),
-        ..planner::SqpOptions::default()
+        ..planning::SqpOptions::default()
     }
 }

@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 use protocol::planning::{ObstacleShape, ObstacleSpec};
 use protocol::Vec2;
 
-use crate::planner::barrier::{Obstacle, Shape};
+use planning::barrier::{Obstacle, Shape};
 
 pub(super) struct Obstacles {
     specs: Vec<ObstacleSpec>,

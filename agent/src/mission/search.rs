@@ -3,18 +3,19 @@
 //! scenario names), the stopping rule, and the MPC among obstacles.
 
 use nalgebra::{Matrix2, Vector2};
-use protocol::orchestrator_to_agent::{EstimatorKind, Tick};
+use protocol::model::EstimatorKind;
+use protocol::orchestrator_to_agent::Tick;
 use protocol::planning::{Components, ObstacleSpec, SearchSpec, SqpOptions};
 
 use super::obstacles::Obstacles;
 use super::{Decided, Extra};
-use crate::estimator::Estimator;
-use crate::filter::grid::Grid;
-use crate::filter::pdf::Pdf;
-use crate::planner::gmm::{self, Gmm};
-use crate::planner::pnd::BinarySensor;
-use crate::planner::search::{localised, SearchParams, SearchPlanner};
-use crate::planner::{Robot, RobotState};
+use estimation::estimator::Estimator;
+use estimation::filter::grid::Grid;
+use estimation::filter::pdf::Pdf;
+use planning::gmm::{self, Gmm};
+use planning::pnd::BinarySensor;
+use planning::search::{localised, SearchParams, SearchPlanner};
+use planning::{Robot, RobotState};
 
 /// EM runs on at most about this many points: cells are pooled into
 /// square blocks until the grid is this coarse.
@@ -87,7 +88,7 @@ impl Search {
         // leave it to a moving obstacle.
         let plan = self.planner.plan(state, gmm, map, &obstacles);
         let path: Vec<Vector2<f64>> = plan.states.iter().map(|s| Vector2::new(s.x, s.y)).collect();
-        let pnd = crate::planner::pnd::non_detection(gmm, &self.sensor, &path);
+        let pnd = planning::pnd::non_detection(gmm, &self.sensor, &path);
         let components = u32::try_from(gmm.components.len()).unwrap_or(u32::MAX);
         Decided { plan, extra: Extra { pnd: pnd.is_finite().then_some(pnd), components, localised: done, ..Extra::default() } }
     }

@@ -8,9 +8,9 @@ use protocol::sensor::{Reading, SensorDomain};
 use protocol::Vec2;
 
 use super::{Decided, Extra};
-use crate::planner::kalman::{Kf, KfModel};
-use crate::planner::tracking::{TrackingParams, TrackingPlanner};
-use crate::planner::{Robot, RobotState};
+use planning::kalman::{Kf, KfModel};
+use planning::tracking::{TrackingParams, TrackingPlanner};
+use planning::{Robot, RobotState};
 
 pub(super) struct Tracking {
     planner: TrackingPlanner,

@@ -5,14 +5,14 @@
 
 use std::collections::BTreeMap;
 
-use agent::filter::error::{GridError, PredictError};
-use agent::filter::grid::Grid;
-use agent::filter::pdf::Pdf;
-use agent::filter::predict::Predictor;
-use agent::filter::update::{update, Observation};
-use agent::belief;
+use estimation::filter::error::{GridError, PredictError};
+use estimation::filter::grid::Grid;
+use estimation::filter::pdf::Pdf;
+use estimation::filter::predict::Predictor;
+use estimation::filter::update::{update, Observation};
+use estimation::belief;
 use protocol::agent_to_orchestrator::{Estimate, Report};
-use protocol::orchestrator_to_agent::EstimatorKind;
+use protocol::model::EstimatorKind;
 use protocol::sensor::SensorSpec;
 use protocol::{AgentId, Step};
 

@@ -8,7 +8,7 @@ use anyhow::Result;
 pub struct Args {}
 
 pub fn main(_args: &Args) -> Result<()> {
-    let report = orchestrator::clean::clean_dead_runs()?;
+    let report = transport::clean::clean_dead_runs()?;
     println!("{report}");
     Ok(())
 }

@@ -25,8 +25,4 @@ pub enum Command {
     Clean(clean::Args),
     Ctl(ctl::Args),
     Report(report::Args),
-    /// Run as one agent (used by `swarm run` when no `agent` binary sits
-    /// beside `swarm`); reads its spec from stdin.
-    #[command(hide = true)]
-    Agent,
 }

@@ -9,7 +9,7 @@ use serde_json::json;
 use tracing::warn;
 
 use super::{Clock, ClockError, Liveness};
-use crate::record::{Record, RecordError};
+use record::{Record, RecordError};
 use crate::score::Scoreboard;
 use crate::supervise::ClockInput;
 

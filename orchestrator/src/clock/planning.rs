@@ -11,7 +11,7 @@ use serde_json::json;
 use super::{Clock, ClockError};
 use protocol::planning::{PlanReport, PlannerSpec};
 
-use crate::record::planning::PlanRow;
+use record::planning::PlanRow;
 use crate::score::planning::Observed;
 use crate::world::obstacle::clearance;
 use crate::world::WorldState;

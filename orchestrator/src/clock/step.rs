@@ -11,7 +11,7 @@ use tracing::info_span;
 
 use super::{Clock, ClockError};
 use crate::links::LinkSet;
-use crate::record::{EstimateRow, CF, CF_AGENT};
+use record::{EstimateRow, CF, CF_AGENT};
 use crate::world::WorldState;
 
 impl Clock<'_> {

@@ -1,7 +1,7 @@
 //! `motion` of robots and targets, a target's filter `model`, and the
 //! check that a path stays inside the field.
 
-use protocol::orchestrator_to_agent::TargetModel;
+use protocol::model::TargetModel;
 use protocol::{GridSpec, Step, Vec2};
 
 use super::check::{self, Checked};

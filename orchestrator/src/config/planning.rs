@@ -2,7 +2,7 @@
 //! `[[obstacles]]`, and the mixture prior. Defaults are the dissertation's
 //! (section 4.2.4 for the robot, 4.3 for the search).
 
-use protocol::orchestrator_to_agent::{EstimatorKind, TargetModel};
+use protocol::model::{EstimatorKind, TargetModel};
 use protocol::planning::{
     Components, KalmanSpec, ObstacleShape, PlannerSpec, Prior, PriorComponent, RobotLimits, RobotModel, SearchSpec,
     SqpOptions, TrackingSpec,

@@ -1,7 +1,7 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use protocol::orchestrator_to_agent::{EstimatorKind, FifoOptions, TargetModel};
+use protocol::model::{EstimatorKind, FifoOptions, TargetModel};
 use protocol::sensor::{SensorDomain, SensorModel};
 use protocol::Vec2;
 use serde_json::json;

@@ -4,7 +4,9 @@
 
 use std::collections::BTreeSet;
 
-use protocol::orchestrator_to_agent::{ClockMode, EstimatorKind, FifoOptions};
+use protocol::model::{EstimatorKind, FifoOptions};
+
+use protocol::orchestrator_to_agent::ClockMode;
 use protocol::{GridSpec, Step};
 
 use super::actions::actions;

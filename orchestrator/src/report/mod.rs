@@ -31,7 +31,7 @@ use plots::pdf::{Panel, PdfFigure};
 use plots::PlotError;
 use read::{ReadError, Record};
 
-pub use crate::record::CF;
+pub use record::CF;
 
 /// What to draw beyond the defaults.
 #[derive(Debug, Clone, Default)]
@@ -221,7 +221,7 @@ fn agent_chart(records: &[Record], metric: Metric, target: Option<u16>, title: S
             }
         }
     }
-    let cf = AgentKey { estimator: CF.into(), agent: crate::record::CF_AGENT };
+    let cf = AgentKey { estimator: CF.into(), agent: record::CF_AGENT };
     if let Some(data) = curves.get(&cf) {
         lines.push(Line {
             label: cf.label(),
@@ -290,7 +290,7 @@ fn pdf_figures(w: &mut Writer, record: &Record, options: &Options, trial: &str) 
         }
         let mut panels = Vec::new();
         let sources =
-            estimators.iter().map(|e| (e.clone(), a)).chain(std::iter::once((CF.to_owned(), crate::record::CF_AGENT)));
+            estimators.iter().map(|e| (e.clone(), a)).chain(std::iter::once((CF.to_owned(), record::CF_AGENT)));
         for (est, who) in sources {
             let Some(files) = record.pdfs.get(&(est.clone(), who, step)) else { continue };
             let mut mass = vec![0.0; g.nx * g.ny];

@@ -80,7 +80,7 @@ mod tests {
     #[test]
     fn reads_what_the_record_writes() {
         let mut bytes = Vec::new();
-        crate::record::npy::write(&mut bytes, 2, 3, &[0.0, 1.0, 2.0, 3.0, 4.0, 5.5]).unwrap();
+        record::npy::write(&mut bytes, 2, 3, &[0.0, 1.0, 2.0, 3.0, 4.0, 5.5]).unwrap();
         let a = parse(&bytes).unwrap();
         assert_eq!((a.ny, a.nx), (2, 3));
         assert_eq!(a.data, [0.0, 1.0, 2.0, 3.0, 4.0, 5.5]);
@@ -89,7 +89,7 @@ mod tests {
     #[test]
     fn truncated_data_is_refused() {
         let mut bytes = Vec::new();
-        crate::record::npy::write(&mut bytes, 2, 2, &[1.0; 4]).unwrap();
+        record::npy::write(&mut bytes, 2, 2, &[1.0; 4]).unwrap();
         bytes.pop();
         assert!(parse(&bytes).unwrap_err().contains("data bytes"));
     }
@@ -103,7 +103,7 @@ mod tests {
     #[test]
     fn wrong_shape_names_the_file() {
         let mut bytes = Vec::new();
-        crate::record::npy::write(&mut bytes, 2, 2, &[1.0; 4]).unwrap();
+        record::npy::write(&mut bytes, 2, 2, &[1.0; 4]).unwrap();
         let path = std::env::temp_dir().join(format!("report-npy-{}.npy", std::process::id()));
         std::fs::write(&path, &bytes).unwrap();
         let err = read(&path, 3, 3).unwrap_err();

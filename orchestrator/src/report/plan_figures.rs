@@ -204,7 +204,7 @@ mod tests {
         let mut estimates = String::from(
             "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes\n",
         );
-        let mut plans = format!("{}\n", crate::record::planning::PLANS_HEADER);
+        let mut plans = format!("{}\n", record::planning::PLANS_HEADER);
         let mut paths = String::from("step,agent,i,x,y\n");
         let mut obstacles = String::from("step,obstacle,x,y\n");
         for k in 1..=steps {

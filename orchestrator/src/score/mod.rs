@@ -11,7 +11,7 @@ use serde_json::{json, Value};
 pub mod planning;
 
 use crate::links::{fjsc, LinkSet};
-use crate::record::{CF, CF_AGENT};
+use record::{CF, CF_AGENT};
 use crate::scenario::Scenario;
 use crate::world::WorldState;
 

@@ -57,7 +57,7 @@ pub use aggregate::{write_aggregate_csv, AGGREGATE_HEADER};
 pub use randomise::{randomise, trial_seed};
 pub use summary::{write_aggregate_json, TrialEntry};
 
-use crate::record::CF;
+use record::CF;
 use crate::run::{run, RunError, RunOptions};
 use crate::scenario::Scenario;
 

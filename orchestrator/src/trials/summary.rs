@@ -8,7 +8,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use super::{io_at, mean_sd, TrialError};
-use crate::record::CF;
+use record::CF;
 use crate::scenario::Scenario;
 
 /// A trial that ran: what `aggregate.json` lists.

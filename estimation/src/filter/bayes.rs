@@ -1,0 +1,115 @@
+//! What the distributed filters need of a Bayes filter, so that one fusion
+//! schedule (which pairs are fused into which belief at which time) drives
+//! either the grid (histogram) filter or the particle filter.
+//!
+//! A [`BayesFilter`] is one target's filter: it holds what stays fixed over
+//! a run (the target model, and for particles a random stream) and steps a
+//! [`BayesFilter::Belief`], the state the DBFs store, carry forward and
+//! cache. Every step is a function of the belief, the readings and the time
+//! alone, with no hidden state: FIFO's replay cache and Theorem 3 rely on a
+//! time recomputed from the same inputs giving the same belief bit for bit.
+
+use std::fmt::Debug;
+
+use protocol::model::TargetModel;
+use protocol::{Step, TargetId};
+
+use super::error::{Divergence, PredictError};
+use super::grid::Grid;
+use super::pdf::Pdf;
+use super::predict::Predictor;
+use super::update::{update, Observation};
+
+/// One target's Bayes filter.
+pub trait BayesFilter: Clone + Debug + PartialEq {
+    /// What the DBFs store per target and per cached time.
+    type Belief: Clone + Debug + PartialEq;
+    /// What it takes to build one beyond the grid and the target model (the
+    /// same for every target of one robot's estimator).
+    type Params: Clone + Debug;
+
+    /// The filter of target `target`, moving by `model`. Refuses a model
+    /// that is not finite, as [`Predictor::new`] does.
+    fn new(
+        grid: &Grid,
+        model: &TargetModel,
+        target: TargetId,
+        params: &Self::Params,
+    ) -> Result<Self, PredictError>;
+
+    /// Whether [`predict`](Self::predict) is the identity (a static
+    /// target), so that the DBFs can skip Algorithm 3's stored belief.
+    fn is_static(&self) -> bool;
+
+    /// The belief that stands for the prior `pdf`.
+    fn prior(&self, grid: &Grid, pdf: &Pdf) -> Self::Belief;
+
+    /// Eq. 3.3: moves `belief` from `time - 1` to `time`. A divergence
+    /// leaves `belief` as it was.
+    fn predict(&self, belief: &mut Self::Belief, grid: &Grid, time: Step)
+        -> Result<(), Divergence>;
+
+    /// Eq. 3.4: fuses the readings `obs` (made at `time`, or fused at step
+    /// `time` for a static target). The result does not depend on the order
+    /// of `obs`; an empty set leaves `belief` exactly as it was, and so does
+    /// a divergence.
+    fn update(
+        &self,
+        belief: &mut Self::Belief,
+        grid: &Grid,
+        time: Step,
+        obs: &[Observation<'_>],
+    ) -> Result<(), Divergence>;
+
+    /// The belief as a PDF on the grid, for the estimate and the record.
+    fn pdf(belief: &Self::Belief) -> &Pdf;
+}
+
+/// The grid filter of DBF.md 2 as a [`BayesFilter`]: the belief is the PDF
+/// itself, and the steps are [`Predictor::predict`] and [`update`], so the
+/// DBFs built on it compute exactly what they computed before they were
+/// generic.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridFilter {
+    predictor: Predictor,
+}
+
+impl BayesFilter for GridFilter {
+    type Belief = Pdf;
+    type Params = ();
+
+    fn new(
+        grid: &Grid,
+        model: &TargetModel,
+        _target: TargetId,
+        _params: &(),
+    ) -> Result<Self, PredictError> {
+        Ok(GridFilter { predictor: Predictor::new(grid, model)? })
+    }
+
+    fn is_static(&self) -> bool {
+        self.predictor.is_identity()
+    }
+
+    fn prior(&self, _grid: &Grid, pdf: &Pdf) -> Pdf {
+        pdf.clone()
+    }
+
+    fn predict(&self, belief: &mut Pdf, _grid: &Grid, _time: Step) -> Result<(), Divergence> {
+        self.predictor.predict(belief)
+    }
+
+    fn update(
+        &self,
+        belief: &mut Pdf,
+        grid: &Grid,
+        _time: Step,
+        obs: &[Observation<'_>],
+    ) -> Result<(), Divergence> {
+        update(belief, grid, obs)
+    }
+
+    fn pdf(belief: &Pdf) -> &Pdf {
+        belief
+    }
+}
