@@ -1,4 +1,4 @@
-//! The record of planned robots and obstacles (additions to RECORD.md):
+//! The writer of the planned robots' and obstacles' files (RECORD.md):
 //! `obstacles.csv`, `plans.csv` and `plan_paths.csv`. Created only for a
 //! scenario with planned robots or obstacles; flushed with each step.
 
@@ -7,14 +7,15 @@ use std::path::Path;
 use protocol::planning::PlanReport;
 use protocol::Vec2;
 
-use super::{Csv, RecordError};
+use crate::csv_file::CsvFile;
+use crate::{obstacles, plan_paths, plans, RecordError};
 
-pub const PLANS_HEADER: &str = "step,agent,planner,next_x,next_y,next_theta,speed,input1,input2,objective,iterations,solve_us,fallback,fallbacks,clearance,detected,kalman_x,kalman_y,tr_p,pnd,components,localised";
+pub use crate::plans::HEADER as PLANS_HEADER;
 
 pub struct PlanRecord {
-    obstacles: Csv,
-    plans: Csv,
-    paths: Csv,
+    obstacles: CsvFile<obstacles::Row>,
+    plans: CsvFile<plans::Row>,
+    paths: CsvFile<plan_paths::Row>,
 }
 
 /// One planned robot's step, as the orchestrator saw it.
@@ -30,62 +31,73 @@ pub struct PlanRow<'a> {
     pub detected: bool,
 }
 
+impl PlanRow<'_> {
+    /// The `plans.csv` row.
+    pub fn row(&self) -> plans::Row {
+        let p = self.plan;
+        let k = p.kalman.as_ref();
+        plans::Row {
+            step: self.step,
+            agent: self.agent,
+            planner: self.planner.to_owned(),
+            next_x: p.next.x,
+            next_y: p.next.y,
+            next_theta: p.next.theta,
+            speed: p.speed,
+            input1: p.input[0],
+            input2: p.input[1],
+            objective: p.objective,
+            iterations: p.iterations,
+            solve_us: p.solve_us,
+            fallback: p.fallback.as_deref().map(plans::one_field),
+            fallbacks: p.fallbacks,
+            clearance: self.clearance,
+            detected: self.detected,
+            kalman_x: k.map(|k| k.mean.x),
+            kalman_y: k.map(|k| k.mean.y),
+            tr_p: k.map(|k| k.cov[0] + k.cov[3]),
+            pnd: p.pnd,
+            components: p.components,
+            localised: p.localised,
+        }
+    }
+
+    /// The `plan_paths.csv` rows: the planned positions, `i` from 1.
+    pub fn paths(&self) -> impl Iterator<Item = plan_paths::Row> + '_ {
+        self.plan.planned.iter().enumerate().map(|(i, q)| plan_paths::Row {
+            step: self.step,
+            agent: self.agent,
+            i: i + 1,
+            x: q.x,
+            y: q.y,
+        })
+    }
+}
+
 impl PlanRecord {
     pub fn create(dir: &Path) -> Result<Self, RecordError> {
         Ok(Self {
-            obstacles: Csv::create(dir, "obstacles.csv", Some("step,obstacle,x,y"))?,
-            plans: Csv::create(dir, "plans.csv", Some(PLANS_HEADER))?,
-            paths: Csv::create(dir, "plan_paths.csv", Some("step,agent,i,x,y"))?,
+            obstacles: CsvFile::create(dir, "obstacles.csv", obstacles::HEADER)?,
+            plans: CsvFile::create(dir, "plans.csv", plans::HEADER)?,
+            paths: CsvFile::create(dir, "plan_paths.csv", plan_paths::HEADER)?,
         })
     }
 
     pub fn obstacle(&mut self, step: u32, obstacle: usize, p: Vec2) -> Result<(), RecordError> {
-        self.obstacles.row(format_args!("{step},{obstacle},{},{}", p.x, p.y))
+        self.obstacles.row(&obstacles::Row { step, obstacle, x: p.x, y: p.y })
     }
 
     pub fn plan(&mut self, row: &PlanRow<'_>) -> Result<(), RecordError> {
-        let p = row.plan;
-        let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
-        let (kx, ky, tr) = match p.kalman {
-            Some(k) => (Some(k.mean.x), Some(k.mean.y), Some(k.cov[0] + k.cov[3])),
-            None => (None, None, None),
-        };
-        self.plans.row(format_args!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            row.step,
-            row.agent,
-            row.planner,
-            p.next.x,
-            p.next.y,
-            p.next.theta,
-            p.speed,
-            p.input[0],
-            p.input[1],
-            p.objective,
-            p.iterations,
-            p.solve_us,
-            // A reason is a short phrase; keep it one CSV field.
-            p.fallback.as_deref().unwrap_or("").replace([',', '\n', '"'], " "),
-            p.fallbacks,
-            opt(row.clearance),
-            u8::from(row.detected),
-            opt(kx),
-            opt(ky),
-            opt(tr),
-            opt(p.pnd),
-            p.components,
-            u8::from(p.localised),
-        ))?;
-        for (i, q) in p.planned.iter().enumerate() {
-            self.paths.row(format_args!("{},{},{},{},{}", row.step, row.agent, i + 1, q.x, q.y))?;
+        self.plans.row(&row.row())?;
+        for path in row.paths() {
+            self.paths.row(&path)?;
         }
         Ok(())
     }
 
     pub fn flush(&mut self) -> Result<(), RecordError> {
-        for csv in [&mut self.obstacles, &mut self.plans, &mut self.paths] {
-            csv.flush()?;
-        }
-        Ok(())
+        self.obstacles.flush()?;
+        self.plans.flush()?;
+        self.paths.flush()
     }
 }
