@@ -13,7 +13,8 @@ use rand::rngs::StdRng;
 use tracing::{debug, info, info_span, warn};
 
 use estimation::belief;
-use estimation::estimator::{self, Estimator};
+use estimation::estimator::Estimator;
+use estimation::kinds;
 use estimation::filter::grid::Grid;
 use estimation::sensor;
 use transport::{Arrival, Transport, TransportError, Wake};
@@ -62,7 +63,7 @@ pub enum AgentError {
     #[error("grid: {0}")]
     Grid(#[from] estimation::filter::GridError),
     #[error("estimator: {0}")]
-    Estimator(#[from] estimation::estimator::EstimatorError),
+    Estimator(#[from] estimation::kinds::EstimatorError),
     #[error("agent id {agent} in a swarm of {n}")]
     Id { agent: u16, n: usize },
     #[error("mission: {0}")]
@@ -93,7 +94,7 @@ impl Agent {
         };
         let rng = sensor::agent_rng(spec.seed, spec.agent);
         let mut estimators =
-            spec.estimators.iter().map(|&k| estimator::build(k, &spec, &grid)).collect::<Result<Vec<_>, _>>()?;
+            spec.estimators.iter().map(|&k| kinds::build(k, &spec, &grid)).collect::<Result<Vec<_>, _>>()?;
         estimators.sort_by_key(|e| e.rounds() > 0);
         let mission = Mission::new(&spec, &grid)?;
         Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new(), mission })

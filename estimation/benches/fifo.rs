@@ -1,4 +1,4 @@
-//! What FIFO-DBF costs (DBF.md 4): one filter step as a function of how far
+//! What FIFO-DBF costs (ALGORITHMS.md section 4): one filter step as a function of how far
 //! the stored PDF lags, merging a CB and updating a TL as the swarm grows,
 //! and (printed, not timed) the bytes a CB takes per link per step under a
 //! ring-like switching sequence, against Corollary 4.

@@ -1,5 +1,5 @@
 //! What a PDF says about its target, in the shape every filter reports it
-//! (DBF.md section 7): one function, so agents and the centralised baseline
+//! (ALGORITHMS.md section 7): one function, so agents and the centralised baseline
 //! summarise beliefs identically.
 
 use protocol::agent_to_orchestrator::Estimate;

@@ -1,4 +1,4 @@
-//! CbDF, the consensus baseline of DBF.md section 5: a robot fuses only its
+//! CbDF, the consensus baseline of ALGORITHMS.md section 5: a robot fuses only its
 //! own reading, then for `rounds` rounds replaces its PDF by the average of
 //! its own and the ones its current neighbours sent in that round (equal
 //! weights), normalised. Unlike the DBFs it sends whole PDFs, which is what
@@ -11,11 +11,11 @@ use protocol::{Step, TargetId};
 use protocol::orchestrator_to_agent::AgentSpec;
 use protocol::sensor::SensorSpec;
 
-use crate::filter::error::{PdfError, PredictError};
-use crate::filter::update::{update, Observation};
+use crate::central::{CentralFilter, SensedPair};
 use crate::dbf::StepError;
 use crate::estimator::Estimator;
-use crate::filter::{Grid, Pdf, Predictor};
+use crate::filter::error::{PdfError, PredictError};
+use crate::filter::{Grid, Pdf};
 
 #[derive(Debug, thiserror::Error)]
 pub enum CbdfError {
@@ -28,52 +28,26 @@ pub enum CbdfError {
 }
 
 pub struct Cbdf {
-    grid: Grid,
     sensor: SensorSpec,
     rounds: u32,
-    tracks: Vec<(Pdf, Predictor)>,
+    /// Its own pair, fused at once: a centralised filter of one robot.
+    own: CentralFilter,
 }
 
 impl Cbdf {
     pub fn new(spec: &AgentSpec, grid: &Grid) -> Result<Self, CbdfError> {
         let sensor = *spec.sensors.get(usize::from(spec.agent)).ok_or(CbdfError::NoSensor(spec.agent))?;
         let prior = crate::filter::prior::prior_pdf(grid, &spec.prior)?;
-        let tracks = spec
-            .targets
-            .iter()
-            .map(|m| Ok((prior.clone(), Predictor::new(grid, m)?)))
-            .collect::<Result<Vec<_>, CbdfError>>()?;
-        Ok(Self { grid: grid.clone(), sensor, rounds: spec.cbdf_rounds, tracks })
-    }
-
-    /// Predicts every target to this step and fuses the robot's own
-    /// reading. Returns, per target, whether the filter diverged (and kept
-    /// its PDF).
-    fn local_update(&mut self, own: &Pair) -> Vec<bool> {
-        let grid = &self.grid;
-        let sensor = &self.sensor;
-        self.tracks
-            .iter_mut()
-            .enumerate()
-            .map(|(t, (pdf, predictor))| {
-                let mut diverged = predictor.predict(pdf).is_err();
-                let observations: Vec<Observation<'_>> = own
-                    .readings
-                    .iter()
-                    .filter(|r| usize::from(r.target) == t)
-                    .map(|r| Observation { spec: sensor, pose: own.pose, reading: r.reading })
-                    .collect();
-                diverged |= update(pdf, grid, &observations).is_err();
-                diverged
-            })
-            .collect()
+        let own = CentralFilter::new(grid, &spec.targets, &prior)?;
+        Ok(Self { sensor, rounds: spec.cbdf_rounds, own })
     }
 
     /// One round: the average of the own PDF and each neighbour's (in the
     /// order given, for determinism), normalised. A neighbour's PDF of the
     /// wrong size is skipped (validation has already refused those).
     fn average(&mut self, received: &[&[Vec<f64>]]) -> Result<(), PdfError> {
-        for (t, (pdf, _)) in self.tracks.iter_mut().enumerate() {
+        let grid = self.own.grid().clone();
+        for (t, pdf) in self.own.posteriors_mut().enumerate() {
             let mut sum = pdf.as_slice().to_vec();
             let cells = sum.len();
             for theirs in received.iter().filter_map(|pdfs| pdfs.get(t)).filter(|p| p.len() == cells) {
@@ -82,9 +56,13 @@ impl Cbdf {
                 }
             }
             // Normalising divides by the count too: equal weights.
-            *pdf = Pdf::from_weights(&self.grid, sum)?;
+            *pdf = Pdf::from_weights(&grid, sum)?;
         }
         Ok(())
+    }
+
+    fn pdfs(&self) -> Vec<Vec<f64>> {
+        (0..).map_while(|t| self.own.posterior(t)).map(|pdf| pdf.as_slice().to_vec()).collect()
     }
 }
 
@@ -95,8 +73,8 @@ impl Estimator for Cbdf {
         EstimatorKind::Cbdf
     }
 
-    fn step(&mut self, _k: Step, own: &Pair, _received: &[&Payload]) -> Result<Vec<bool>, StepError> {
-        Ok(self.local_update(own))
+    fn step(&mut self, k: Step, own: &Pair, _received: &[&Payload]) -> Result<Vec<bool>, StepError> {
+        Ok(self.own.step(k, &[SensedPair { spec: &self.sensor, pose: own.pose, readings: &own.readings }]))
     }
 
     fn payload(&self) -> Option<Payload> {
@@ -104,7 +82,7 @@ impl Estimator for Cbdf {
     }
 
     fn posterior(&self, target: TargetId) -> Option<&Pdf> {
-        self.tracks.get(usize::from(target)).map(|(pdf, _)| pdf)
+        self.own.posterior(usize::from(target))
     }
 
     fn rounds(&self) -> u32 {
@@ -113,7 +91,7 @@ impl Estimator for Cbdf {
 
     /// This robot's PDFs for round `round`.
     fn share(&self, round: u32) -> Option<Payload> {
-        Some(Payload::Cbdf { round, pdfs: self.tracks.iter().map(|(pdf, _)| pdf.as_slice().to_vec()).collect() })
+        Some(Payload::Cbdf { round, pdfs: self.pdfs() })
     }
 
     fn mix(&mut self, _round: u32, received: &[&Payload]) -> Result<(), PdfError> {
@@ -140,13 +118,12 @@ mod tests {
     fn cbdf(rounds: u32) -> Cbdf {
         let g = grid();
         Cbdf {
-            grid: g.clone(),
             sensor: SensorSpec {
                 model: protocol::sensor::SensorModel::Range { sigma: 1.0 },
                 domain: protocol::sensor::SensorDomain::default(),
             },
             rounds,
-            tracks: vec![(Pdf::uniform(&g), Predictor::new(&g, &protocol::model::TargetModel::STATIC).unwrap())],
+            own: CentralFilter::new(&g, &[protocol::model::TargetModel::STATIC], &Pdf::uniform(&g)).unwrap(),
         }
     }
 

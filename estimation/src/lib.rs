@@ -8,8 +8,10 @@
 //! alone). docs/ALGORITHMS.md maps each piece to the dissertation.
 
 pub mod belief;
+pub mod central;
 pub mod consensus;
 pub mod dbf;
 pub mod estimator;
 pub mod filter;
+pub mod kinds;
 pub mod sensor;

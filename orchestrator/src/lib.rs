@@ -3,7 +3,7 @@
 
 pub mod baseline;
 pub mod bus;
-pub mod clock;
+pub mod run_loop;
 pub mod config;
 pub mod control;
 pub mod fds;

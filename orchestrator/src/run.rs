@@ -11,8 +11,11 @@ use serde_json::{json, Value};
 use tokio::sync::oneshot;
 
 use crate::bus::Bus;
-use crate::clock::{self, Clock, ClockError};
+use crate::run_loop::observe::{Observer, PlanRows, Progress, RecordRows};
+use crate::run_loop::{self, Clock, ClockError, Parts};
+use crate::score::Scoreboard;
 use crate::control::server::Server;
+use record::planning::PlanRecord;
 use record::{Record, RecordError};
 use crate::scenario::Scenario;
 use crate::supervise::{AgentProgram, ClockInput, SpawnError, Supervisor, SupervisorRequest};
@@ -72,21 +75,23 @@ pub fn new_swarm_id() -> SwarmId {
     SwarmId(z ^ (z >> 31))
 }
 
+/// `run.json`: the scenario as `record::RunInfo`, with the provenance.
 fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &[u32]) -> Value {
-    let mut v = scenario.record_json();
-    if let Some(o) = v.as_object_mut() {
-        o.insert("version".into(), json!(env!("CARGO_PKG_VERSION")));
-        o.insert("swarm_id".into(), json!(swarm.to_string()));
-        o.insert("agent_program".into(), json!(program.path.display().to_string()));
-        if let Some(Value::Array(agents)) = o.get_mut("agents") {
-            for (a, pid) in agents.iter_mut().zip(pids) {
-                if let Some(a) = a.as_object_mut() {
-                    a.insert("pid".into(), json!(pid));
-                }
-            }
+    let provenance = record::run_info::Provenance {
+        version: env!("CARGO_PKG_VERSION"),
+        swarm_id: swarm.to_string(),
+        agent_program: program.path.display().to_string(),
+        pids,
+    };
+    match record::RunInfo::of_scenario(scenario.record_json(), provenance) {
+        Ok(info) => info.to_json(),
+        // The scenario's own JSON lacks a key RunInfo requires: a bug,
+        // and the record still gets the scenario rather than nothing.
+        Err(e) => {
+            tracing::error!("run.json without its provenance: {e}");
+            scenario.record_json()
         }
     }
-    v
 }
 
 fn progress_bar(steps: u32, show: bool) -> ProgressBar {
@@ -105,7 +110,7 @@ fn progress_bar(steps: u32, show: bool) -> ProgressBar {
 pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, RunError> {
     let swarm = new_swarm_id();
     let n = scenario.n_robots();
-    let limits = clock::limits(n, &scenario);
+    let limits = run_loop::limits(n, &scenario);
     crate::fds::raise_for(n).map_err(RunError::FdLimit)?;
     let program = AgentProgram::locate()?;
     let dir = opts.out.clone();
@@ -145,7 +150,21 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             };
             record.write_json("run.json", &run_json(&scenario, swarm, &clock_program, &pids))?;
             let started = Instant::now();
-            let mut clock = Clock::new(&scenario, swarm, bus, record, life_rx, sup_tx, period, progress.clone())?;
+            let mut rows = RecordRows { grid: scenario.grid };
+            let mut plan_rows = (scenario.planning.is_some() || !scenario.obstacles.is_empty())
+                .then(|| PlanRecord::create(record.dir()))
+                .transpose()?
+                .map(|file| PlanRows { file, planner: scenario.planning.map(|p| p.planner.name()) });
+            let mut score = Scoreboard::new(&scenario);
+            let mut bar = Progress(progress.clone());
+            let mut observers: Vec<&mut dyn Observer> = vec![&mut rows];
+            if let Some(p) = plan_rows.as_mut() {
+                observers.push(p);
+            }
+            observers.push(&mut score);
+            observers.push(&mut bar);
+            let parts = Parts { swarm, bus, record, inputs: life_rx, supervisor: sup_tx, period, observers };
+            let mut clock = Clock::new(&scenario, parts)?;
             clock.await_ready(&pids)?;
             let mut outcome = clock.run()?;
             progress.finish_and_clear();
@@ -153,7 +172,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             // Children exit (or are killed) now; record how each one ended.
             let _ = reaped_rx.recv();
             while let Ok(event) = outcome.inputs.try_recv() {
-                clock::record_lifecycle(&mut outcome.record, &mut outcome.score, outcome.steps_completed, true, event)?;
+                run_loop::record_lifecycle(&mut outcome.record, &mut [&mut score], outcome.steps_completed, true, event)?;
             }
             let cleaned = outcome.bus.cleanup_dead();
             if cleaned > 0 {
@@ -165,9 +184,9 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
                 tracing::debug!(leftovers, "removed the run's remaining shared-memory files");
             }
             let wall = started.elapsed().as_secs_f64();
-            outcome.record.write_json("summary.json", &outcome.score.summary(outcome.steps_completed, wall))?;
+            outcome.record.write_json("summary.json", &score.summary(outcome.steps_completed, wall))?;
             outcome.record.flush_step()?;
-            Ok((outcome.steps_completed, outcome.score.table(), outcome.score.agents_lost().len(), outcome.stopped_early))
+            Ok((outcome.steps_completed, score.table(), score.agents_lost().len(), outcome.stopped_early))
         })
         .map_err(|e| RunError::Thread(e.to_string()))?;
 

@@ -217,7 +217,7 @@ impl Scenario {
         })
     }
 
-    /// The resolved scenario in `run.json`'s shape (RECORD.md): `name`,
+    /// The resolved scenario in `run.json`'s shape (docs/RECORD.md): `name`,
     /// `seed`, `steps`, `clock`, `rate` (when set), `step_timeout_ms`,
     /// `grid`, `estimators`, `fifo` (`trimming`, `window`), `prior`,
     /// `network` (its topology's parameters, `loss` when set), `actions`

@@ -16,7 +16,7 @@ use planning::barrier::{self, Obstacle, Shape};
 use planning::gmm::{Component, Gmm};
 use planning::pnd::BinarySensor;
 use planning::search::{Objective, SearchParams, SearchPlanner};
-use planning::sqp::Problem;
+use planning::problem::Problem;
 use planning::{Field, Limits, Model, Robot, RobotState};
 
 fn robot() -> Robot {

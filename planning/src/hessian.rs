@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
-use super::sqp::Problem;
+use super::problem::Problem;
 
 /// Which curvature model the SQP uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

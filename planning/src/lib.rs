@@ -5,7 +5,7 @@
 //! Pure library: the runtime calls `plan` once per step.
 
 pub mod barrier;
-pub mod fd;
+pub mod problem;
 pub mod fov;
 pub mod gmm;
 pub mod hessian;

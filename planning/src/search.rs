@@ -13,7 +13,8 @@ use super::gmm::Gmm;
 use super::kinematics::{Model, Robot, RobotState};
 use super::pnd::{self, BinarySensor};
 use super::rollout::{Rollout, X, Y};
-use super::sqp::{self, Problem, SqpOptions};
+use super::problem::Problem;
+use super::sqp::{self, SqpOptions};
 use super::warm::{self, Warm};
 use super::{FallbackReason, Plan};
 

@@ -224,7 +224,7 @@ fn gradient_matches_finite_differences() {
             assert!(col.is_finite() && col > 0.0, "{model:?}: the test path is in a barrier's range but outside it: {col}");
             let (mut ga, mut gf) = (vec![0.0; u.len()], vec![0.0; u.len()]);
             obj.gradient(&u, &mut ga);
-            crate::sqp::fd_gradient(&obj, &u, &mut gf);
+            crate::problem::fd_gradient(&obj, &u, &mut gf);
             for j in 0..u.len() {
                 assert!((ga[j] - gf[j]).abs() < 1e-6 * (1.0 + gf[j].abs()), "{model:?} terminal {terminal} input {j}: {} vs {}", ga[j], gf[j]);
             }

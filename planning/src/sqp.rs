@@ -11,8 +11,9 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector};
 
-pub use super::fd::{fd_gradient, fd_jacobian};
+
 use super::hessian::{self, bfgs, HessianModel};
+use super::problem::Problem;
 use super::qp::{self, QpError, Rows};
 
 /// Constraint violation accepted as solver tolerance.
@@ -38,32 +39,6 @@ pub struct SqpOptions {
 impl Default for SqpOptions {
     fn default() -> Self {
         Self { max_iterations: 30, tolerance: 1e-6, objective_tolerance: 1e-5, qp_max_iter: 100, time_limit: None, hessian: HessianModel::Differenced }
-    }
-}
-
-/// A problem over `u` in a box: objective `f(u)` and constraints `c(u) <= 0`.
-pub trait Problem {
-    fn objective(&self, u: &[f64]) -> f64;
-    /// Appends `c(u)`; the length must not depend on `u`.
-    fn constraints(&self, u: &[f64], c: &mut Vec<f64>);
-    /// Central finite differences unless a problem knows better.
-    fn gradient(&self, u: &[f64], g: &mut [f64]) {
-        fd_gradient(self, u, g);
-    }
-    /// Jacobian (m x n) of `constraints`; central differences unless a
-    /// problem knows better.
-    fn jacobian(&self, u: &[f64], m: usize) -> DMatrix<f64> {
-        fd_jacobian(self, u, m)
-    }
-    /// `g = grad f + J' lambda`, the gradient of the Lagrangian.
-    fn lagrangian_gradient(&self, u: &[f64], lambda: &[f64], g: &mut [f64]) {
-        self.gradient(u, g);
-        if lambda.iter().any(|&l| l != 0.0) {
-            let jl = self.jacobian(u, lambda.len()).transpose() * DVector::from_column_slice(lambda);
-            for (gj, v) in g.iter_mut().zip(jl.iter()) {
-                *gj += v;
-            }
-        }
     }
 }
 

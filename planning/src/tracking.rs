@@ -13,50 +13,11 @@ use nalgebra::Matrix2;
 use super::kalman::{Kf, KfModel};
 use super::kinematics::{Robot, RobotState};
 use super::sqp::{self, SqpOptions};
+pub use super::tracking_cost::TrackingParams;
 use super::tracking_cost::Objective;
 use super::warm::{self, Warm};
 use super::{FallbackReason, Outcome, Plan};
 
-/// Weights and shape parameters of Planner A.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TrackingParams {
-    pub horizon: usize,
-    pub w1: f64,
-    pub w2: f64,
-    pub alpha1: f64,
-    pub alpha2: f64,
-    pub range: f64,
-    pub half_angle: f64,
-    /// The w2 term measures the target's distance to the point this far
-    /// ahead of the robot (the middle of the sector) rather than to the
-    /// robot itself. With 0 it is Eq. 4.4 literally, whose optimum sits on
-    /// top of the estimate where any estimation error puts the target
-    /// behind the sensor; a point ahead gives a stand-off that keeps it
-    /// in the sector.
-    pub lookahead: f64,
-    /// Options of each of the two sequential solves.
-    pub sqp: SqpOptions,
-    /// Iteration cap of the first solve (at most `sqp.max_iterations`):
-    /// it only supplies the reference bearings of the second.
-    pub first_iterations: u32,
-}
-
-impl Default for TrackingParams {
-    fn default() -> Self {
-        Self {
-            horizon: 10,
-            w1: 1.0,
-            w2: 0.02,
-            alpha1: 0.05,
-            alpha2: 10.0,
-            range: 5.0,
-            half_angle: std::f64::consts::FRAC_PI_6,
-            lookahead: 2.5,
-            sqp: SqpOptions::default(),
-            first_iterations: 3,
-        }
-    }
-}
 
 /// Planner A with its warm start and fallback count.
 pub struct TrackingPlanner {

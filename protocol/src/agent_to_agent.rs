@@ -23,7 +23,7 @@ pub struct TargetReading {
     pub reading: Reading,
 }
 
-/// One row of a track list (DBF.md section 4): as far as the sender knows,
+/// One row of a track list (ALGORITHMS.md section 4): as far as the sender knows,
 /// robot `j` (the row's index) holds or has fused every robot's pairs of all
 /// times before `time`, and of `time` the pairs of the robots whose bit is
 /// set in `has` (bit `l % 8` of byte `l / 8` for robot `l`).

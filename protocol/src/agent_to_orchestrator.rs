@@ -42,7 +42,7 @@ impl Inbox {
     }
 }
 
-/// One estimator's belief about one target after the step (DBF.md section 7).
+/// One estimator's belief about one target after the step (ALGORITHMS.md section 7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Estimate {
     pub estimator: EstimatorKind,

@@ -14,7 +14,7 @@ use crate::Vec2;
 /// at the end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum EstimatorKind {
-    /// Latest-In-and-Full-Out with the grid filter (DBF.md section 3).
+    /// Latest-In-and-Full-Out with the grid filter (ALGORITHMS.md section 3).
     Lifo,
     /// Full-In-and-Full-Out with track lists and the grid filter (section 4).
     Fifo,
@@ -24,7 +24,7 @@ pub enum EstimatorKind {
     /// FIFO's buffers, track lists and fusion schedule with an SIR particle
     /// filter in place of the grid filter.
     FifoPf,
-    /// Consensus on PDFs (DBF.md section 5): each robot fuses only its own
+    /// Consensus on PDFs (ALGORITHMS.md section 5): each robot fuses only its own
     /// reading, then averages its PDF with its neighbours' for a number of
     /// rounds every step.
     Cbdf,
@@ -78,7 +78,7 @@ impl TargetModel {
     }
 }
 
-/// FIFO options (DBF.md section 4).
+/// FIFO options (ALGORITHMS.md section 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FifoOptions {
     /// Remove pairs every robot holds or has fused (Algorithms 6-7).

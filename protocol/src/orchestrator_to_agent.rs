@@ -9,8 +9,8 @@ use crate::sensor::SensorSpec;
 use crate::{AgentId, GridSpec, Header, Pose, Step, SwarmId, Vec2};
 
 /// Capacities the transport must be built with; all processes of a run use
-/// the same values because the service creator fixes them (see
-/// `shared/notes`).
+/// the same values because an iceoryx2 service's creator fixes them and an
+/// opener that asks for more is refused.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TransportLimits {
     /// Upper bound on one encoded message, bytes.

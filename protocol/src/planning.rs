@@ -1,4 +1,4 @@
-//! What a planning robot is told about itself and its world (PLANNING.md):
+//! What a planning robot is told about itself and its world (ALGORITHMS.md section 8):
 //! its kinematics and bounds, its planner, the obstacles, the prior. Robots
 //! without a [`Mission`] follow their scripted paths.
 //!

@@ -1,5 +1,5 @@
 //! What a robot's sensor is, as every robot knows it of every other robot
-//! (DBF.md section 2a): the noise model and the sensing domain.
+//! (ALGORITHMS.md section 2a): the noise model and the sensing domain.
 
 use serde::{Deserialize, Serialize};
 
@@ -55,7 +55,7 @@ pub struct SensorSpec {
     pub domain: SensorDomain,
 }
 
-/// One reading of one target. A miss is information too (DBF.md 2a).
+/// One reading of one target. A miss is information too (ALGORITHMS.md section 2a).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Reading {
     /// Nothing detected: outside the domain, missed, or a binary 0.

@@ -1,6 +1,6 @@
 //! FIFO under a switching topology, checked from the record: trimming
 //! changes no estimate (Theorem 3), each agent's FIFO posterior is the
-//! product over exactly the pairs the recorded links delivered (DBF.md
+//! product over exactly the pairs the recorded links delivered (ALGORITHMS.md
 //! section 1), even with link failures injected live, and LIFO on the same
 //! links fuses fewer pairs.
 
@@ -60,7 +60,7 @@ fn trimming_changes_no_estimate() {
     assert!(peak_cb(&trimmed) < peak_cb(&untrimmed), "{} vs {}", peak_cb(&trimmed), peak_cb(&untrimmed));
 }
 
-/// Who holds pair (j, t) at the start of each step, by DBF.md section 1:
+/// Who holds pair (j, t) at the start of each step, by ALGORITHMS.md section 1:
 /// `holders[k]` is the set that has it at step k (sent at the end of k-1).
 fn fifo_reach(links: &[Vec<(usize, usize)>], j: usize, t: usize) -> Vec<BTreeSet<usize>> {
     let steps = links.len();

@@ -1,4 +1,4 @@
-//! DBF.md section 3, checked from the record alone: for a static target on
+//! ALGORITHMS.md section 3, checked from the record alone: for a static target on
 //! a fixed graph, agent i's LIFO posterior at step K is the normalised
 //! product of the likelihoods of every pair (j, t) with t <= K - d(i, j),
 //! and CF's is the product of all pairs. The likelihoods are computed here,

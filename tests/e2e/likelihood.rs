@@ -1,5 +1,5 @@
 //! The test's own sensor likelihoods and record readers for product checks:
-//! written from DBF.md section 2a, independently of the agent's code.
+//! written from ALGORITHMS.md section 2a, independently of the agent's code.
 
 use std::collections::BTreeMap;
 use std::f64::consts::PI;

@@ -1,4 +1,4 @@
-//! A planning robot's mission (PLANNING.md): its own kinematics and its
+//! A planning robot's mission (ALGORITHMS.md section 8): its own kinematics and its
 //! planner, run every step on what the robot itself believes. The
 //! orchestrator sends the true pose each step and checks every move; the
 //! robot keeps only what the orchestrator cannot know (its speed, its

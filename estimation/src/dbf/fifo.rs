@@ -1,4 +1,4 @@
-//! The FIFO communication buffer (Algorithm 4, DBF.md 4): every pair known
+//! The FIFO communication buffer (Algorithm 4, ALGORITHMS.md section 4): every pair known
 //! here, of every robot and every time, until trimming or the window
 //! removes it. Merging is set union, so a pair reaches every robot along
 //! every time-respecting path, not only along the latest one as in LIFO.

@@ -1,4 +1,4 @@
-//! FIFO-DBF (Algorithm 5 with the track lists of Algorithms 6-7, DBF.md 4
+//! FIFO-DBF (Algorithm 5 with the track lists of Algorithms 6-7, ALGORITHMS.md section 4
 //! and 6): one robot's filter over what its FIFO buffer brings, one PDF per
 //! target, for switching directed topologies.
 //!
@@ -26,7 +26,8 @@ use super::error::{BuildError, StepError};
 use super::fifo::FifoBuffer;
 pub use super::fifo_outcome::{FifoLosses, FifoOutcome, Incoming};
 use super::intake::Fusable;
-use super::replay::{observations, predict_update};
+use super::replay::observations;
+use crate::filter::bayes::predict_update;
 use super::track_list::TrackList;
 use crate::filter::{BayesFilter, Grid, GridFilter, Pdf};
 use crate::sensor::validate;

@@ -1,4 +1,4 @@
-//! Property tests of FIFO-DBF over switching directed topologies (DBF.md 1
+//! Property tests of FIFO-DBF over switching directed topologies (ALGORITHMS.md section 1
 //! and 4, lockstep mode): Theorem 3 (trimming changes nothing), Theorem 2
 //! and Corollary 4 under frequently jointly strongly connected sequences,
 //! the closed form of the static-target posterior over time-respecting

@@ -1,4 +1,4 @@
-//! The LIFO communication buffer (Algorithm 2, DBF.md 3): for every robot
+//! The LIFO communication buffer (Algorithm 2, ALGORITHMS.md section 3): for every robot
 //! at most one pair, the latest one known. Sending the whole buffer every
 //! step costs O(N) pairs and still reaches every robot along shortest paths
 //! (Proposition 1).

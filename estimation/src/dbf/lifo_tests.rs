@@ -1,5 +1,5 @@
 //! Property tests of LIFO over random fixed connected undirected graphs
-//! (DBF.md 1 and 3, lockstep mode): Proposition 1 for the buffer, and the
+//! (ALGORITHMS.md sections 1 and 3, lockstep mode): Proposition 1 for the buffer, and the
 //! closed form of the LIFO-DBF posterior for static and moving targets.
 //!
 //! Every expected value is computed here from the graph alone (BFS hop

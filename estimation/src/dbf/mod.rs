@@ -1,4 +1,4 @@
-//! Distributed Bayesian filtering by measurement dissemination (DBF.md
+//! Distributed Bayesian filtering by measurement dissemination (ALGORITHMS.md
 //! sections 3, 4 and 6): robots exchange state-measurement pairs, not PDFs,
 //! and every robot runs its own Bayes filter on what reached it.
 //!

@@ -1,10 +1,11 @@
-//! One target's filter state inside a LIFO filter, and the one Bayes-filter
-//! step (predict, then update with the pairs of one time) that moving
-//! targets repeat.
+//! One target's filter state inside a LIFO filter, and the readings of a
+//! set of held pairs that one Bayes-filter step fuses (the step itself is
+//! [`predict_update`](crate::filter::bayes::predict_update), shared by every
+//! filter of the project).
 
 use protocol::model::TargetModel;
 use protocol::sensor::SensorSpec;
-use protocol::{Step, TargetId};
+use protocol::TargetId;
 
 use super::intake::Fusable;
 use crate::filter::{BayesFilter, Grid, Observation, Pdf, PredictError};
@@ -73,19 +74,4 @@ pub(crate) fn observations<'a, 'p>(
         .into_iter()
         .filter_map(|f| f.observation(target, sensors.get(usize::from(f.agent))?))
         .collect()
-}
-
-/// Predicts `belief` to `time`, then updates it with `obs`. Returns
-/// whether either stage diverged; a diverged stage leaves the belief as it
-/// was, so the result is always a valid belief.
-pub(crate) fn predict_update<F: BayesFilter>(
-    filter: &F,
-    belief: &mut F::Belief,
-    grid: &Grid,
-    time: Step,
-    obs: &[Observation<'_>],
-) -> bool {
-    let predicted = filter.predict(belief, grid, time).is_ok();
-    let updated = filter.update(belief, grid, time, obs).is_ok();
-    !(predicted && updated)
 }

@@ -1,9 +1,9 @@
-//! Test fixtures for switching directed topologies (DBF.md 1): link
+//! Test fixtures for switching directed topologies (ALGORITHMS.md section 1): link
 //! sequences, a lockstep driver, the time-respecting reachability that says
 //! which pairs a robot can have, frequently jointly strongly connected
 //! sequences, and readings of several targets drawn up front.
 //!
-//! Everything here is written from DBF.md alone, not from the code under
+//! Everything here is written from ALGORITHMS.md alone, not from the code under
 //! test, so that the tests compare two independent accounts.
 
 use std::collections::VecDeque;

@@ -1,4 +1,4 @@
-//! The track list (TL, Algorithms 6 and 7 as DBF.md 4 restates them): what
+//! The track list (TL, Algorithms 6 and 7 as ALGORITHMS.md section 4 restates them): what
 //! one robot knows of every robot's progress, so that it can drop from its
 //! CB the pairs nobody needs any more.
 //!
@@ -106,7 +106,7 @@ impl TrackList {
         self.rows.iter().map(|r| r.time).min().unwrap_or(1)
     }
 
-    /// Algorithm 7 as DBF.md 4 restates it: the latest time `t` such that
+    /// Algorithm 7 as ALGORITHMS.md section 4 restates it: the latest time `t` such that
     /// the pairs of every time `<= t` may be removed. That is `T_min - 1`,
     /// or `T_min` when every row at `T_min` has all bits set; and never
     /// past `stored_time`, so a pair this robot has not fused stays (the

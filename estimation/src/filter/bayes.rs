@@ -65,7 +65,24 @@ pub trait BayesFilter: Clone + Debug + PartialEq {
     fn pdf(belief: &Self::Belief) -> &Pdf;
 }
 
-/// The grid filter of DBF.md 2 as a [`BayesFilter`]: the belief is the PDF
+/// One Bayes-filter step, the one every filter of the project takes
+/// (LIFO, FIFO, CbDF's own update, the centralised filter): predicts
+/// `belief` to `time`, then updates it with `obs`. Returns whether either
+/// stage diverged; a diverged stage leaves the belief as it was, so the
+/// result is always a valid belief.
+pub fn predict_update<F: BayesFilter>(
+    filter: &F,
+    belief: &mut F::Belief,
+    grid: &Grid,
+    time: Step,
+    obs: &[Observation<'_>],
+) -> bool {
+    let predicted = filter.predict(belief, grid, time).is_ok();
+    let updated = filter.update(belief, grid, time, obs).is_ok();
+    !(predicted && updated)
+}
+
+/// The grid filter of ALGORITHMS.md section 2 as a [`BayesFilter`]: the belief is the PDF
 /// itself, and the steps are [`Predictor::predict`] and [`update`], so the
 /// DBFs built on it compute exactly what they computed before they were
 /// generic.

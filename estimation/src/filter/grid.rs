@@ -1,4 +1,4 @@
-//! The field as a grid of equal cells (DBF.md 2), with every cell centre
+//! The field as a grid of equal cells (ALGORITHMS.md section 2), with every cell centre
 //! computed once: likelihoods are evaluated at the centres for every reading
 //! of every step.
 

@@ -1,4 +1,4 @@
-//! The grid (histogram) filter of DBF.md section 2: the field as a grid of
+//! The grid (histogram) filter of ALGORITHMS.md section 2: the field as a grid of
 //! cells, a PDF as the mass of each cell, Bayes updates by sets of readings
 //! and the one shared prediction step.
 //!

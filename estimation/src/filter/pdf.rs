@@ -1,5 +1,5 @@
 //! A probability mass function over the grid's cells, and the summaries of
-//! it that every filter reports (DBF.md 2 and 7).
+//! it that every filter reports (ALGORITHMS.md sections 2 and 7).
 
 use protocol::Vec2;
 
@@ -15,7 +15,7 @@ pub struct Pdf {
 }
 
 impl Pdf {
-    /// Equal mass in every cell: the default prior (DBF.md 2), non-zero at
+    /// Equal mass in every cell: the default prior (ALGORITHMS.md section 2), non-zero at
     /// any true target cell.
     pub fn uniform(grid: &Grid) -> Pdf {
         let n = grid.cells();

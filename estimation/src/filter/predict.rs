@@ -1,4 +1,4 @@
-//! The one prediction step (Eq. 3.3, DBF.md 2) shared by every filter in
+//! The one prediction step (Eq. 3.3, ALGORITHMS.md section 2) shared by every filter in
 //! the project, for the target model `x(k+1) = x(k) + drift + N(0, s^2 I)`.
 //!
 //! The transition is separable (independent noise along x and y, an axis-

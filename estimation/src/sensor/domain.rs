@@ -1,4 +1,4 @@
-//! Where a sensor can see (DBF.md 2a): within `max_range` of the robot and
+//! Where a sensor can see (ALGORITHMS.md section 2a): within `max_range` of the robot and
 //! within the field of view, a full angle centred on the heading.
 
 use protocol::sensor::SensorDomain;

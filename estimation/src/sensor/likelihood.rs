@@ -1,5 +1,5 @@
 //! `P(reading | target at x)` for every sensor model, with the domain rules
-//! of DBF.md 2a: a detection is `p_detect * density` inside the domain and
+//! of ALGORITHMS.md section 2a: a detection is `p_detect * density` inside the domain and
 //! impossible outside; a miss is `1 - P(detect)` inside and certain outside.
 //!
 //! The log form is the primary one: the filters add logs so that a product

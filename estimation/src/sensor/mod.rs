@@ -1,4 +1,4 @@
-//! Sensor models of DBF.md section 2a: drawing a reading from the truth
+//! Sensor models of ALGORITHMS.md section 2a: drawing a reading from the truth
 //! ([`observe`]) and scoring a reading against a hypothesis
 //! ([`likelihood`], [`log_likelihood`]).
 //!

@@ -313,7 +313,7 @@ fn estimation(
 }
 
 /// `[estimation] cbdf = { rounds = R }`: consensus rounds per step
-/// (DBF.md section 5, default 10); only with "cbdf" listed.
+/// (ALGORITHMS.md section 5, default 10); only with "cbdf" listed.
 fn cbdf_rounds(key: &Key, raw: Option<&RawEstimation>, estimators: &[EstimatorKind]) -> Checked<u32> {
     match raw.and_then(|r| r.cbdf.as_ref()) {
         None => Ok(DEFAULT_CBDF_ROUNDS),
@@ -327,7 +327,7 @@ fn cbdf_rounds(key: &Key, raw: Option<&RawEstimation>, estimators: &[EstimatorKi
     }
 }
 
-/// DBF.md section 5.
+/// ALGORITHMS.md section 5.
 pub const DEFAULT_CBDF_ROUNDS: u32 = 10;
 
 /// With `--steps` given, listed steps past the new end are dropped rather

@@ -133,7 +133,7 @@ impl Window {
 }
 
 /// When the pair robot `from` makes at step `start` is available to each
-/// robot under FIFO (DBF.md section 1): `Some(start)` for `from` itself,
+/// robot under FIFO (ALGORITHMS.md section 1): `Some(start)` for `from` itself,
 /// `Some(s + 1)` for a robot first reached by a link up at step `s` from a
 /// robot that held it, `None` for one the record never reaches. `seq[0]`
 /// is step 1; a step outside the record reaches no one.

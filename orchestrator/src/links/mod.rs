@@ -6,7 +6,7 @@
 //! recorded sequence is frequently jointly strongly connected ([`fjsc`]).
 //!
 //! Links are directed because the filters are written for directed graphs
-//! (DBF.md, section 3.4); an undirected link is two directed ones, and
+//! (dissertation section 3.4, ALGORITHMS.md section 4); an undirected link is two directed ones, and
 //! `topology.csv` lists it as two rows.
 
 pub mod control;

@@ -6,7 +6,7 @@
 //! - Prediction: every particle moves by the target model,
 //!   `x + drift + N(0, sigma^2 I)`. A particle that leaves the field gets
 //!   weight 0, as the grid's prediction drops the mass that leaves
-//!   (DBF.md 2); if none is left, that is [`Divergence::MassLeftField`].
+//!   (ALGORITHMS.md section 2); if none is left, that is [`Divergence::MassLeftField`].
 //! - Update: each weight is multiplied by the product of the readings'
 //!   likelihoods at the particle (not at a cell centre), in log space with
 //!   the terms sorted, so the result does not depend on the order of the

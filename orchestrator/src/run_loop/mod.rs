@@ -1,25 +1,29 @@
-//! The clock, in a thread of its own because iceoryx2 ports are not `Send`.
-//! Each step: apply what was scheduled or commanded, compute the world and
-//! the links, tick every live agent, collect their reports (lockstep: until
-//! all are in or the step timeout; realtime: until the step's time is up),
-//! run the centralised filter, record, flush.
+//! The run loop, in a thread of its own because iceoryx2 ports are not
+//! `Send`. It owns the world, the links and who is alive. Each step: apply
+//! what was scheduled or commanded, compute the world and the links, tick
+//! every live agent, collect their reports (lockstep: until all are in or
+//! the step timeout; realtime: until the step's time is up), run the
+//! centralised filter, check and apply the planned robots' moves, and hand
+//! the finished step to the observers ([`observe`]).
 
 mod control;
 mod inputs;
+pub mod observe;
 mod planning;
 mod restart;
+mod roster;
 mod step;
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
-use indicatif::ProgressBar;
 use protocol::agent_to_orchestrator::{Report, Upward};
 use protocol::model::EstimatorKind;
 use protocol::orchestrator_to_agent::{ClockMode, TransportLimits};
 use protocol::validate::{check_upward, Context};
 use protocol::{decode, AgentId, Step, SwarmId};
+use record::{Record, RecordError};
 use serde_json::json;
 use tokio::sync::mpsc::UnboundedSender;
 use tracing::{info, warn};
@@ -28,12 +32,11 @@ use crate::baseline::cf::{CfError, Centralised};
 use crate::bus::Bus;
 use crate::links::control::LinkControl;
 use crate::links::LinkSet;
-use record::planning::PlanRecord;
-use record::{Record, RecordError};
 use crate::scenario::{Scenario, ScheduledAction};
-use crate::score::Scoreboard;
 use crate::supervise::{ClockInput, SupervisorRequest};
 use crate::world::World;
+use observe::Observer;
+use roster::{id, Liveness, Roster};
 
 pub use inputs::record_lifecycle;
 
@@ -54,57 +57,58 @@ pub enum ClockError {
     Baseline(#[from] CfError),
 }
 
-/// An agent the clock knows of.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Liveness {
-    /// Process started, `Ready` not yet received.
-    Starting,
-    Live,
-    Gone,
+/// When steps may start: at most one per `period`, shifted by pauses.
+struct Pacer {
+    period: Option<Duration>,
+    started: Instant,
+    paused: bool,
 }
 
-pub struct Clock<'a> {
-    scenario: &'a Scenario,
-    swarm: SwarmId,
-    limits: TransportLimits,
-    bus: Bus,
-    record: Record,
-    /// Planned robots' and obstacles' files, when the scenario has them.
-    plans: Option<PlanRecord>,
-    world: World,
-    cf: Centralised,
-    score: Scoreboard,
-    inputs: Receiver<ClockInput>,
-    supervisor: UnboundedSender<SupervisorRequest>,
-    agents: Vec<Liveness>,
-    /// The last step each agent's current or previous process reported.
-    last_reported: Vec<Step>,
-    /// Restarts made so far under the restart policy, per agent.
-    restarts: Vec<u32>,
-    /// Agents killed on request, whose exit is no failure to restart.
-    kill_requested: Vec<bool>,
-    /// Restarts the policy decided on, asked for before the next step.
-    pending_restarts: Vec<AgentId>,
-    ctx: Context,
-    /// At most one step per this long (`--rate`, or the realtime rate).
-    period: Option<Duration>,
-    progress: ProgressBar,
-    links: LinkControl,
-    /// The links of the step in progress (for `status`).
-    current: LinkSet,
+/// Actions waiting for their step.
+struct Pending {
     scheduled: VecDeque<ScheduledAction>,
     /// Live commands accepted during a step, recorded when they take effect.
     taking_effect: Vec<serde_json::Value>,
-    paused: bool,
-    stop: bool,
-    step: Step,
-    started: Instant,
 }
 
-/// What a finished clock hands back.
+/// What the loop is built from, besides the scenario.
+pub struct Parts<'o> {
+    pub swarm: SwarmId,
+    pub bus: Bus,
+    pub record: Record,
+    pub inputs: Receiver<ClockInput>,
+    pub supervisor: UnboundedSender<SupervisorRequest>,
+    /// At most one step per this long (`--rate`, or the realtime rate).
+    pub period: Option<Duration>,
+    /// Called in this order at the end of every step.
+    pub observers: Vec<&'o mut dyn Observer>,
+}
+
+pub struct Clock<'a, 'o> {
+    scenario: &'a Scenario,
+    swarm: SwarmId,
+    limits: TransportLimits,
+    ctx: Context,
+    bus: Bus,
+    record: Record,
+    observers: Vec<&'o mut dyn Observer>,
+    world: World,
+    cf: Centralised,
+    roster: Roster,
+    inputs: Receiver<ClockInput>,
+    supervisor: UnboundedSender<SupervisorRequest>,
+    pacer: Pacer,
+    links: LinkControl,
+    /// The links of the step in progress (for `status`).
+    current: LinkSet,
+    pending: Pending,
+    stop: bool,
+    step: Step,
+}
+
+/// What a finished loop hands back.
 pub struct ClockOutcome {
     pub steps_completed: Step,
-    pub score: Scoreboard,
     pub record: Record,
     pub bus: Bus,
     pub inputs: Receiver<ClockInput>,
@@ -125,38 +129,14 @@ pub fn limits(n_agents: usize, scenario: &Scenario) -> TransportLimits {
     }
 }
 
-impl<'a> Clock<'a> {
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        scenario: &'a Scenario,
-        swarm: SwarmId,
-        bus: Bus,
-        record: Record,
-        inputs: Receiver<ClockInput>,
-        supervisor: UnboundedSender<SupervisorRequest>,
-        period: Option<Duration>,
-        progress: ProgressBar,
-    ) -> Result<Self, ClockError> {
+impl<'a, 'o> Clock<'a, 'o> {
+    pub fn new(scenario: &'a Scenario, parts: Parts<'o>) -> Result<Self, ClockError> {
         let n = scenario.n_robots();
+        let Parts { swarm, bus, record, inputs, supervisor, period, observers } = parts;
         Ok(Self {
             scenario,
             swarm,
             limits: limits(n, scenario),
-            bus,
-            plans: (scenario.planning.is_some() || !scenario.obstacles.is_empty())
-                .then(|| PlanRecord::create(record.dir()))
-                .transpose()?,
-            record,
-            world: World::new(scenario),
-            cf: Centralised::new(scenario)?,
-            score: Scoreboard::new(scenario),
-            inputs,
-            supervisor,
-            agents: vec![Liveness::Starting; n],
-            last_reported: vec![0; n],
-            restarts: vec![0; n],
-            kill_requested: vec![false; n],
-            pending_restarts: Vec::new(),
             ctx: Context {
                 swarm,
                 n_agents: n,
@@ -164,25 +144,21 @@ impl<'a> Clock<'a> {
                 cells: scenario.grid.cells(),
                 last_step: scenario.steps,
             },
-            period,
-            progress,
+            bus,
+            record,
+            observers,
+            world: World::new(scenario),
+            cf: Centralised::new(scenario)?,
+            roster: Roster::new(n),
+            inputs,
+            supervisor,
+            pacer: Pacer { period, started: Instant::now(), paused: false },
             links: LinkControl::new(n, scenario.seed),
             current: LinkSet::new(n),
-            scheduled: scenario.actions.iter().cloned().collect(),
-            taking_effect: Vec::new(),
-            paused: false,
+            pending: Pending { scheduled: scenario.actions.iter().cloned().collect(), taking_effect: Vec::new() },
             stop: false,
             step: 0,
-            started: Instant::now(),
         })
-    }
-
-    fn id(i: usize) -> AgentId {
-        AgentId::try_from(i).unwrap_or(AgentId::MAX)
-    }
-
-    fn live(&self) -> Vec<usize> {
-        self.agents.iter().enumerate().filter(|(_, s)| **s == Liveness::Live).map(|(i, _)| i).collect()
     }
 
     fn decode_upward(&self, owner: AgentId, bytes: &[u8]) -> Option<Upward> {
@@ -197,18 +173,15 @@ impl<'a> Clock<'a> {
         for (i, pid) in pids.iter().enumerate() {
             self.record.event(0, "agent_start", json!({ "agent": i, "pid": pid }))?;
         }
-        let deadline = Instant::now() + startup_timeout(self.agents.len());
-        while self.agents.contains(&Liveness::Starting) && Instant::now() < deadline && !self.stop {
+        let deadline = Instant::now() + startup_timeout(self.roster.len());
+        while self.roster.any_starting() && Instant::now() < deadline && !self.stop {
             self.take_reports(deadline, &mut BTreeMap::new())?;
             self.drain_inputs()?;
         }
-        for i in 0..self.agents.len() {
-            if self.agents[i] == Liveness::Starting {
-                self.agents[i] = Liveness::Gone;
-                self.record.event(0, "agent_not_ready", json!({ "agent": i }))?;
-            }
+        for i in self.roster.give_up_starting() {
+            self.record.event(0, "agent_not_ready", json!({ "agent": i }))?;
         }
-        info!(live = self.live().len(), "swarm connected");
+        info!(live = self.roster.live().len(), "swarm connected");
         Ok(())
     }
 
@@ -218,17 +191,13 @@ impl<'a> Clock<'a> {
         for (owner, bytes) in self.bus.reports(deadline) {
             match self.decode_upward(owner, &bytes) {
                 Some(Upward::Ready { .. }) => {
-                    if let Some(s) = self.agents.get_mut(usize::from(owner)) {
-                        if *s == Liveness::Starting {
-                            *s = Liveness::Live;
-                            self.record.event(self.step, "agent_ready", json!({ "agent": owner }))?;
-                        }
+                    if self.roster.get(owner) == Some(Liveness::Starting) {
+                        self.roster.set(owner, Liveness::Live);
+                        self.record.event(self.step, "agent_ready", json!({ "agent": owner }))?;
                     }
                 }
                 Some(Upward::Report(r)) if r.header.step == self.step && self.step > 0 => {
-                    if let Some(last) = self.last_reported.get_mut(usize::from(owner)) {
-                        *last = r.header.step;
-                    }
+                    self.roster.reported(owner, r.header.step);
                     into.insert(owner, r);
                 }
                 Some(Upward::Report(r)) => {
@@ -244,12 +213,12 @@ impl<'a> Clock<'a> {
 
     /// Runs the steps (or until stopped), then tells the agents to finish.
     pub fn run(mut self) -> Result<ClockOutcome, ClockError> {
-        self.started = Instant::now();
+        self.pacer.started = Instant::now();
         let mut previous = LinkSet::new(self.scenario.n_robots());
         for k in 1..=self.scenario.steps {
             self.drain_inputs()?;
             self.wait_while_paused()?;
-            if self.stop || (self.live().is_empty() && !self.agents.contains(&Liveness::Starting)) {
+            if self.stop || (self.roster.live().is_empty() && !self.roster.any_starting()) {
                 break;
             }
             self.step = k;
@@ -263,7 +232,6 @@ impl<'a> Clock<'a> {
         self.shutdown()?;
         Ok(ClockOutcome {
             steps_completed: self.step,
-            score: self.score,
             record: self.record,
             bus: self.bus,
             inputs: self.inputs,
@@ -276,22 +244,22 @@ impl<'a> Clock<'a> {
     /// lockstep, the step's slot in realtime).
     fn collect(&mut self, k: Step, expected: &[usize]) -> Result<BTreeMap<AgentId, Report>, ClockError> {
         let mut reports = BTreeMap::new();
-        let deadline = match (self.scenario.clock, self.period) {
-            (ClockMode::Realtime, Some(period)) => self.started + period * k,
+        let deadline = match (self.scenario.clock, self.pacer.period) {
+            (ClockMode::Realtime, Some(period)) => self.pacer.started + period * k,
             _ => Instant::now() + self.scenario.step_timeout(),
         };
-        let missing = |reports: &BTreeMap<AgentId, Report>, agents: &[Liveness]| {
-            expected.iter().any(|&i| agents[i] == Liveness::Live && !reports.contains_key(&Self::id(i)))
+        let missing = |reports: &BTreeMap<AgentId, Report>, roster: &Roster| {
+            expected.iter().any(|&i| roster.is_live(i) && !reports.contains_key(&id(i)))
         };
-        while missing(&reports, &self.agents) && Instant::now() < deadline {
+        while missing(&reports, &self.roster) && Instant::now() < deadline {
             self.take_reports(deadline, &mut reports)?;
             self.drain_inputs()?;
         }
         for &i in expected {
-            if self.agents[i] == Liveness::Live && !reports.contains_key(&Self::id(i)) {
+            if self.roster.is_live(i) && !reports.contains_key(&id(i)) {
                 warn!(agent = i, step = k, "no report in time");
                 if self.scenario.clock == ClockMode::Realtime {
-                    let slot_ms = self.period.map_or(0, |p| p.as_millis());
+                    let slot_ms = self.pacer.period.map_or(0, |p| p.as_millis());
                     self.record.event(k, "report_missed", json!({ "agent": i, "slot_ms": slot_ms }))?;
                 } else {
                     self.record.event(k, "clock_timeout", json!({ "agent": i, "timeout_ms": self.scenario.step_timeout_ms }))?;
@@ -304,8 +272,8 @@ impl<'a> Clock<'a> {
     /// Waits until step `k`'s slot is over when the clock is paced; commands
     /// are still served meanwhile.
     fn pace(&mut self, k: Step) -> Result<(), ClockError> {
-        let Some(period) = self.period else { return Ok(()) };
-        let due = self.started + period * k;
+        let Some(period) = self.pacer.period else { return Ok(()) };
+        let due = self.pacer.started + period * k;
         while !self.stop {
             let left = due.saturating_duration_since(Instant::now());
             if left.is_zero() {
@@ -318,11 +286,11 @@ impl<'a> Clock<'a> {
 
     fn wait_while_paused(&mut self) -> Result<(), ClockError> {
         let paused_at = Instant::now();
-        while self.paused && !self.stop {
+        while self.pacer.paused && !self.stop {
             self.wait_input(INPUT_SLICE)?;
         }
         // A pause shifts the schedule instead of making the clock race.
-        self.started += paused_at.elapsed();
+        self.pacer.started += paused_at.elapsed();
         Ok(())
     }
 
@@ -330,8 +298,8 @@ impl<'a> Clock<'a> {
     fn shutdown(&mut self) -> Result<(), ClockError> {
         let header = protocol::Header { swarm: self.swarm, sender: protocol::Header::ORCHESTRATOR, step: self.step };
         let bytes = protocol::encode(&protocol::orchestrator_to_agent::Command::Shutdown(header));
-        for i in self.live() {
-            let _ = self.bus.command(Self::id(i), &bytes);
+        for i in self.roster.live() {
+            let _ = self.bus.command(id(i), &bytes);
         }
         self.record.flush_step()?;
         Ok(())

@@ -5,10 +5,11 @@
 use protocol::control::{Action, ControlReply, Status};
 use serde_json::{json, Value};
 
-use super::{Clock, ClockError, Liveness};
+use super::roster::{id, Liveness};
+use super::{Clock, ClockError};
 use crate::supervise::SupervisorRequest;
 
-impl Clock<'_> {
+impl Clock<'_, '_> {
     /// Answers one `swarm ctl` request.
     pub(super) fn control(&mut self, action: Action) -> Result<ControlReply, ClockError> {
         if action == Action::Status {
@@ -26,8 +27,8 @@ impl Clock<'_> {
 
     /// Applies scheduled actions due at step `k` (before its links).
     pub(super) fn apply_scheduled(&mut self, k: protocol::Step) -> Result<(), ClockError> {
-        while self.scheduled.front().is_some_and(|a| a.at <= k) {
-            let Some(scheduled) = self.scheduled.pop_front() else { break };
+        while self.pending.scheduled.front().is_some_and(|a| a.at <= k) {
+            let Some(scheduled) = self.pending.scheduled.pop_front() else { break };
             if let Err(reason) = self.act(&scheduled.action, "schedule", k)? {
                 self.record.event(k, "control_refused", json!({ "action": scheduled.action.name(), "reason": reason }))?;
             }
@@ -47,25 +48,23 @@ impl Clock<'_> {
     /// Carries out `action`, or says why not. Link actions are recorded at
     /// the step they take effect; process actions at once.
     fn act(&mut self, action: &Action, source: &str, effective_step: protocol::Step) -> Result<Result<(), String>, ClockError> {
-        let n = self.agents.len();
-        let agent_state = |agent: u16| self.agents.get(usize::from(agent)).copied();
+        let n = self.roster.len();
+        let agent_state = |agent: u16| self.roster.get(agent);
         let outcome = match action {
             Action::Status => Ok(()),
             Action::Pause => {
-                self.paused = true;
+                self.pacer.paused = true;
                 Ok(())
             }
             Action::Resume => {
-                self.paused = false;
+                self.pacer.paused = false;
                 Ok(())
             }
             Action::Kill { agent } => match agent_state(*agent) {
                 None => Err(format!("there is no agent {agent} (agents are 0..{})", n.saturating_sub(1))),
                 Some(Liveness::Gone) => Err(format!("agent {agent} is not running")),
                 Some(_) => {
-                    if let Some(k) = self.kill_requested.get_mut(usize::from(*agent)) {
-                        *k = true;
-                    }
+                    self.roster.request_kill(*agent);
                     let _ = self.supervisor.send(SupervisorRequest::Kill { agent: *agent });
                     Ok(())
                 }
@@ -84,7 +83,7 @@ impl Clock<'_> {
             let event = Self::event(action, source, effective_step);
             let is_link = !matches!(action, Action::Kill { .. } | Action::Restart { .. } | Action::Pause | Action::Resume);
             if is_link && effective_step > self.step {
-                self.taking_effect.push(event);
+                self.pending.taking_effect.push(event);
             } else {
                 self.record.event(self.step, "control", event)?;
             }
@@ -96,8 +95,8 @@ impl Clock<'_> {
         Status {
             step: self.step,
             steps: self.scenario.steps,
-            paused: self.paused,
-            live: self.live().into_iter().map(Self::id).collect(),
+            paused: self.pacer.paused,
+            live: self.roster.live().into_iter().map(id).collect(),
             links_up: self.current.edges(),
         }
     }

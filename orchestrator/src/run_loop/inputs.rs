@@ -8,12 +8,14 @@ use protocol::Step;
 use serde_json::json;
 use tracing::warn;
 
-use super::{Clock, ClockError, Liveness};
 use record::{Record, RecordError};
-use crate::score::Scoreboard;
+
+use super::observe::{Loss, Observer};
+use super::roster::Liveness;
+use super::{Clock, ClockError};
 use crate::supervise::ClockInput;
 
-impl Clock<'_> {
+impl Clock<'_, '_> {
     /// Handles every input already waiting.
     pub(super) fn drain_inputs(&mut self) -> Result<(), ClockError> {
         loop {
@@ -42,9 +44,7 @@ impl Clock<'_> {
                 let _ = reply.send(answer);
             }
             ClockInput::Started { agent, pid } => {
-                if let Some(s) = self.agents.get_mut(usize::from(agent)) {
-                    *s = Liveness::Starting;
-                }
+                self.roster.set(agent, Liveness::Starting);
                 self.record.event(self.step, "agent_start", json!({ "agent": agent, "pid": pid, "restart": true }))?;
             }
             ClockInput::StartFailed { agent, reason } => {
@@ -52,14 +52,12 @@ impl Clock<'_> {
             }
             ClockInput::Stop => {
                 self.stop = true;
-                record_lifecycle(&mut self.record, &mut self.score, self.step, false, ClockInput::Stop)?;
+                record_lifecycle(&mut self.record, &mut self.observers, self.step, false, ClockInput::Stop)?;
             }
             exited @ ClockInput::Exited { .. } => {
                 let ClockInput::Exited { agent, code, .. } = exited else { return Ok(()) };
-                if let Some(s) = self.agents.get_mut(usize::from(agent)) {
-                    *s = Liveness::Gone;
-                }
-                record_lifecycle(&mut self.record, &mut self.score, self.step, false, exited)?;
+                self.roster.set(agent, Liveness::Gone);
+                record_lifecycle(&mut self.record, &mut self.observers, self.step, false, exited)?;
                 self.after_exit(agent, code)?;
             }
         }
@@ -71,7 +69,7 @@ impl Clock<'_> {
 /// clean exit is the expected end, not a loss.
 pub fn record_lifecycle(
     record: &mut Record,
-    score: &mut Scoreboard,
+    observers: &mut [&mut dyn Observer],
     step: Step,
     finished: bool,
     input: ClockInput,
@@ -82,7 +80,8 @@ pub fn record_lifecycle(
             let lost = !finished || code != Some(0);
             if lost {
                 warn!(agent, ?code, ?signal, step, "agent lost");
-                score.lost(agent, step, code, signal);
+                let loss = Loss { agent, step, code, signal };
+                observers.iter_mut().for_each(|o| o.lost(&loss));
             }
             record.event(
                 step,

@@ -7,7 +7,7 @@ use serde_json::json;
 use super::{Clock, ClockError};
 use crate::supervise::{RestartPolicy, SupervisorRequest};
 
-impl Clock<'_> {
+impl Clock<'_, '_> {
     /// Asks the supervisor for a new process for `agent` that joins at
     /// `first_step`.
     pub(super) fn request_restart(&mut self, agent: AgentId, first_step: Step) {
@@ -20,7 +20,7 @@ impl Clock<'_> {
         if let Some(m) = spec.mission.as_mut() {
             m.kinematics.start = self.world.robot_pose(usize::from(agent), spec.first_step);
         }
-        spec.previous_last_step = self.last_reported.get(usize::from(agent)).copied().unwrap_or(0);
+        spec.previous_last_step = self.roster.last_reported(agent);
         let _ = self.supervisor.send(SupervisorRequest::Restart { agent, spec: encode(&spec) });
     }
 
@@ -30,13 +30,13 @@ impl Clock<'_> {
     /// recorded.
     pub(super) fn after_exit(&mut self, agent: AgentId, code: Option<i32>) -> Result<(), ClockError> {
         let i = usize::from(agent);
-        let requested = self.kill_requested.get_mut(i).map(std::mem::take).unwrap_or(false);
+        let requested = self.roster.take_kill_request(agent);
         let RestartPolicy::OnFailure { limit } = self.scenario.supervision.restart else { return Ok(()) };
         let failed = code != Some(0);
         if requested || !failed || self.stop || self.step >= self.scenario.steps {
             return Ok(());
         }
-        let Some(attempts) = self.restarts.get_mut(i) else { return Ok(()) };
+        let Some(attempts) = self.roster.restarts.get_mut(i) else { return Ok(()) };
         if *attempts >= limit {
             self.record.event(self.step, "restart_gave_up", json!({ "agent": agent, "restarts": *attempts, "limit": limit }))?;
             return Ok(());
@@ -51,13 +51,13 @@ impl Clock<'_> {
         )?;
         // Asked for between steps: freeing the dead ports takes time that
         // the step in progress must not lose waiting for its reports.
-        self.pending_restarts.push(agent);
+        self.roster.pending_restarts.push(agent);
         Ok(())
     }
 
     /// Asks for the restarts decided during the last step; they join at `k`.
     pub(super) fn start_pending_restarts(&mut self, k: Step) {
-        for agent in std::mem::take(&mut self.pending_restarts) {
+        for agent in std::mem::take(&mut self.roster.pending_restarts) {
             self.request_restart(agent, k);
         }
     }
