@@ -456,4 +456,5 @@ impl<F: BayesFilter> FifoDbf<F> {
 }
 
 #[cfg(test)]
+#[path = "fifo_dbf_tests.rs"]
 mod tests;

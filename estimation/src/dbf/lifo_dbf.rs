@@ -346,4 +346,5 @@ impl<F: BayesFilter> LifoDbf<F> {
 }
 
 #[cfg(test)]
+#[path = "lifo_dbf_tests.rs"]
 mod tests;

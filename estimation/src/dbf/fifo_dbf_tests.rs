@@ -1,6 +1,6 @@
 //! Unit tests of [`FifoDbf`]: restart, gaps, the window on one robot,
 //! targets kept apart, and refusals. The swarm-level properties are in
-//! `dbf/fifo_tests.rs`.
+//! `fifo_tests.rs`.
 
 use super::*;
 use crate::dbf::testkit::world;
