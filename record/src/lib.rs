@@ -102,11 +102,21 @@ impl Record {
     }
 
     pub fn truth(&mut self, step: u32, target: usize, p: Vec2) -> Result<(), RecordError> {
+        let target = self.id(target, "truth.csv")?;
         self.truth.row(&truth::Row { step, target, x: p.x, y: p.y })
     }
 
     pub fn robot(&mut self, step: u32, agent: usize, p: Pose) -> Result<(), RecordError> {
+        let agent = self.id(agent, "robots.csv")?;
         self.robots.row(&robots::Row { step, agent, x: p.x, y: p.y, theta: p.theta })
+    }
+
+    /// An index as the agent or target id it is (ids are `u16`).
+    fn id(&self, i: usize, file: &str) -> Result<u16, RecordError> {
+        u16::try_from(i).map_err(|_| RecordError {
+            path: self.dir.join(file),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("id {i} is beyond u16")),
+        })
     }
 
     pub fn link(&mut self, step: u32, from: u16, to: u16) -> Result<(), RecordError> {

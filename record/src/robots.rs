@@ -10,7 +10,7 @@ pub const HEADER: &str = "step,agent,x,y,theta";
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     pub step: u32,
-    pub agent: usize,
+    pub agent: u16,
     #[serde(with = "format::float")]
     pub x: f64,
     #[serde(with = "format::float")]

@@ -10,7 +10,7 @@ pub const HEADER: &str = "step,target,x,y";
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     pub step: u32,
-    pub target: usize,
+    pub target: u16,
     #[serde(with = "format::float")]
     pub x: f64,
     #[serde(with = "format::float")]

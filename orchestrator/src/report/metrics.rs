@@ -1,11 +1,14 @@
 //! The numbers the plots and the summary show, computed from a record's
 //! rows, and their average over trials. Every curve is a map from step to
 //! value, so records of different lengths (a trial cut short, an agent
-//! lost) average step by step over the records that have that step.
+//! lost) average step by step over the records that have that step. The
+//! summary's final figures are `record::figures`'s, as `summary.json`'s.
 
 use std::collections::BTreeMap;
 
-use super::read::Record;
+use record::figures::Tally;
+use record::Loaded;
+
 use super::CF;
 
 /// A curve of one record: step -> value.
@@ -44,7 +47,7 @@ pub enum Metric {
 
 /// `metric` of every agent's estimator and of CF, per step: of `target`
 /// alone, or (None) the mean over the targets, as `summary.json` averages.
-pub fn per_agent(record: &Record, metric: Metric, target: Option<u16>) -> BTreeMap<AgentKey, Curve> {
+pub fn per_agent(record: &Loaded, metric: Metric, target: Option<u16>) -> BTreeMap<AgentKey, Curve> {
     // (sum, count) per key per step.
     let mut acc: BTreeMap<AgentKey, BTreeMap<u32, (f64, f64)>> = BTreeMap::new();
     for e in record.estimates.iter().filter(|e| target.is_none_or(|t| e.target == t)) {
@@ -64,10 +67,10 @@ pub fn per_agent(record: &Record, metric: Metric, target: Option<u16>) -> BTreeM
 /// carries the same ones, so the first row stands for all.
 struct Buffer {
     cb_pairs: u32,
-    sent_bytes: u64,
+    sent_bytes: u32,
 }
 
-fn buffers(record: &Record) -> BTreeMap<(String, u32, i64), Buffer> {
+fn buffers(record: &Loaded) -> BTreeMap<(String, u32, i64), Buffer> {
     let mut out = BTreeMap::new();
     for e in record.estimates.iter().filter(|e| e.estimator != CF) {
         out.entry((e.estimator.clone(), e.step, e.agent))
@@ -77,7 +80,7 @@ fn buffers(record: &Record) -> BTreeMap<(String, u32, i64), Buffer> {
 }
 
 /// Out-degree of each agent at each step, from `topology.csv`.
-pub fn out_degrees(record: &Record) -> BTreeMap<(u32, i64), u32> {
+pub fn out_degrees(record: &Loaded) -> BTreeMap<(u32, i64), u32> {
     let mut out = BTreeMap::new();
     for l in &record.topology {
         *out.entry((l.step, i64::from(l.from))).or_default() += 1;
@@ -88,14 +91,14 @@ pub fn out_degrees(record: &Record) -> BTreeMap<(u32, i64), u32> {
 /// Bytes sent per link per step, per estimator: each agent's `sent_bytes`
 /// over its out-degree at that step, averaged over the agents that had a
 /// link up (with none, bytes per link is undefined, so they are left out).
-pub fn bytes_per_link(record: &Record) -> BTreeMap<String, Curve> {
+pub fn bytes_per_link(record: &Loaded) -> BTreeMap<String, Curve> {
     let degrees = out_degrees(record);
     let mut acc: BTreeMap<String, BTreeMap<u32, (f64, f64)>> = BTreeMap::new();
     for ((est, step, agent), b) in buffers(record) {
         let d = degrees.get(&(step, agent)).copied().unwrap_or(0);
         let cell = acc.entry(est).or_default().entry(step).or_default();
         if d > 0 {
-            cell.0 += b.sent_bytes as f64 / f64::from(d);
+            cell.0 += f64::from(b.sent_bytes) / f64::from(d);
             cell.1 += 1.0;
         }
     }
@@ -106,7 +109,7 @@ pub fn bytes_per_link(record: &Record) -> BTreeMap<String, Curve> {
 
 /// CB size in pairs per step per estimator: (max over agents, mean over
 /// agents).
-pub fn cb_pairs(record: &Record) -> (BTreeMap<String, Curve>, BTreeMap<String, Curve>) {
+pub fn cb_pairs(record: &Loaded) -> (BTreeMap<String, Curve>, BTreeMap<String, Curve>) {
     let mut acc: BTreeMap<String, BTreeMap<u32, (f64, f64, f64)>> = BTreeMap::new();
     for ((est, step, _), b) in buffers(record) {
         let cell = acc.entry(est).or_default().entry(step).or_insert((f64::NEG_INFINITY, 0.0, 0.0));
@@ -141,37 +144,25 @@ pub struct EstimatorFacts {
 }
 
 /// The summary table of one record: the scenario's estimators in order,
-/// then CF.
-pub fn facts(record: &Record) -> Vec<EstimatorFacts> {
+/// then CF. "Final" is the last step with an estimate.
+pub fn facts(record: &Loaded) -> Vec<EstimatorFacts> {
     let last = record.last_step();
-    let errors = per_agent(record, Metric::Error, None);
-    let entropies = per_agent(record, Metric::Entropy, None);
-    let degrees = out_degrees(record);
-    let buffers = buffers(record);
+    let tally = Tally::of_rows(&record.topology, &record.estimates);
     let mut names = record.estimators();
     names.push(CF.to_owned());
     names
         .into_iter()
         .map(|name| {
-            let at_last = |curves: &BTreeMap<AgentKey, Curve>| -> Vec<f64> {
-                curves.iter().filter(|(k, _)| k.estimator == name).filter_map(|(_, c)| c.get(&last).copied()).collect()
-            };
-            let (err, ent) = (at_last(&errors), at_last(&entropies));
-            let mine = buffers.iter().filter(|((e, _, _), _)| *e == name);
-            let (mut sent, mut links, mut peak, mut any) = (0u64, 0u64, 0u32, false);
-            for ((_, step, agent), b) in mine {
-                any = true;
-                sent += b.sent_bytes;
-                links += u64::from(degrees.get(&(*step, *agent)).copied().unwrap_or(0));
-                peak = peak.max(b.cb_pairs);
-            }
-            let is_cf = name == CF;
+            let f = tally.estimator(&name, last);
+            // CF sends nothing and has no buffer; nor has an estimator
+            // without rows.
+            let buffered = name != CF && f.agents > 0;
             EstimatorFacts {
-                final_error: mean(&err),
-                final_entropy: mean(&ent),
-                bytes_per_link_step: (!is_cf && any).then(|| if links > 0 { sent as f64 / links as f64 } else { 0.0 }),
-                peak_cb_pairs: (!is_cf && any).then_some(peak),
-                agents_at_final_step: err.len(),
+                final_error: f.final_mean_error.unwrap_or(f64::NAN),
+                final_entropy: f.final_mean_entropy.unwrap_or(f64::NAN),
+                bytes_per_link_step: buffered.then_some(f.mean_bytes_per_link_per_step),
+                peak_cb_pairs: buffered.then_some(f.peak_cb_pairs),
+                agents_at_final_step: f.agents_at_final_step,
                 estimator: name,
             }
         })
@@ -263,9 +254,11 @@ pub fn average<K: Ord + Clone>(records: &[BTreeMap<K, Curve>]) -> BTreeMap<K, Av
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::read::{EstimateRow, Grid, LinkRow, Record, RunInfo};
+    use record::estimates::Row as EstimateRow;
+    use record::topology::Row as LinkRow;
+    use record::Loaded;
 
-    fn row(step: u32, agent: i64, estimator: &str, target: u16, error: f64, cb: u32, sent: u64) -> EstimateRow {
+    fn row(step: u32, agent: i64, estimator: &str, target: u16, error: f64, cb: u32, sent: u32) -> EstimateRow {
         EstimateRow {
             step,
             agent,
@@ -275,21 +268,18 @@ mod tests {
             error,
             cb_pairs: cb,
             sent_bytes: sent,
+            ..Default::default()
         }
     }
 
-    fn record(estimates: Vec<EstimateRow>, topology: Vec<LinkRow>) -> Record {
-        Record {
+    fn record(estimates: Vec<EstimateRow>, topology: Vec<LinkRow>) -> Loaded {
+        let run = serde_json::json!({
+            "name": "t", "steps": 2, "estimators": ["fifo"], "agents": [], "targets": [],
+            "grid": { "x_min": 0.0, "x_max": 1.0, "y_min": 0.0, "y_max": 1.0, "nx": 1, "ny": 1 },
+        });
+        Loaded {
             dir: "rec".into(),
-            run: RunInfo {
-                name: "t".into(),
-                steps: 2,
-                seed: 0,
-                grid: Grid { x_min: 0.0, x_max: 1.0, y_min: 0.0, y_max: 1.0, nx: 1, ny: 1 },
-                agents: Vec::new(),
-                targets: Vec::new(),
-                estimators: vec!["fifo".into()],
-            },
+            run: serde_json::from_value(run).unwrap(),
             summary: None,
             truth: Vec::new(),
             robots: Vec::new(),

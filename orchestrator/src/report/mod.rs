@@ -13,13 +13,10 @@
 //! clearance to obstacles, and a planning table in the summary.
 
 pub mod metrics;
-pub mod npy;
 pub mod plan_facts;
 pub mod plan_figures;
 pub mod plan_summary;
-pub mod plans;
 pub mod plots;
-pub mod read;
 pub mod summary_md;
 
 use std::collections::BTreeMap;
@@ -29,7 +26,7 @@ use metrics::{AgentKey, Averaged, Metric};
 use plots::lines::{HLine, Line, LineChart};
 use plots::pdf::{Panel, PdfFigure};
 use plots::PlotError;
-use read::{ReadError, Record};
+use record::{Loaded, ReadError};
 
 pub use record::CF;
 
@@ -89,7 +86,7 @@ pub struct Report {
 
 /// Writes the report of the record (or trials) in `run_dir`.
 pub fn write(run_dir: &Path, options: &Options) -> Result<Report, ReportError> {
-    let records = read::record_dirs(run_dir)?.iter().map(|d| Record::load(d)).collect::<Result<Vec<_>, _>>()?;
+    let records = record::read::record_dirs(run_dir)?.iter().map(|d| Loaded::load(d)).collect::<Result<Vec<_>, _>>()?;
     let dir = run_dir.join("report");
     std::fs::create_dir_all(&dir).map_err(|source| ReportError::Write { path: dir.clone(), source })?;
     let mut w = Writer { dir, files: Vec::new(), figures: Vec::new() };
@@ -193,7 +190,7 @@ impl Writer {
 
 /// Error or entropy: one line per agent per estimator, agents in an
 /// estimator's hue, and CF in black on top.
-fn agent_chart(records: &[Record], metric: Metric, target: Option<u16>, title: String, y: &str) -> LineChart {
+fn agent_chart(records: &[Loaded], metric: Metric, target: Option<u16>, title: String, y: &str) -> LineChart {
     let curves = metrics::average(&records.iter().map(|r| metrics::per_agent(r, metric, target)).collect::<Vec<_>>());
     let first = &records[0];
     let agents = first.agent_ids();
@@ -236,7 +233,7 @@ fn agent_chart(records: &[Record], metric: Metric, target: Option<u16>, title: S
 }
 
 /// One line per estimator, in its hue, labelled "<estimator><suffix>".
-fn estimator_lines(first: &Record, curves: &BTreeMap<String, Averaged>, suffix: &str, dashed: bool) -> Vec<Line> {
+fn estimator_lines(first: &Loaded, curves: &BTreeMap<String, Averaged>, suffix: &str, dashed: bool) -> Vec<Line> {
     first
         .estimators()
         .iter()
@@ -257,19 +254,19 @@ fn estimator_lines(first: &Record, curves: &BTreeMap<String, Averaged>, suffix: 
 
 /// Corollary 4's bound on the CB, 2N(N-1)T_u pairs, when the topology had
 /// a T_u; over trials, the largest.
-fn cb_bound(records: &[Record]) -> Option<u64> {
+fn cb_bound(records: &[Loaded]) -> Option<u64> {
     records
         .iter()
         .filter_map(|r| {
             let t_u = r.summary.as_ref()?.topology.as_ref()?.interval_bound_t_u?;
             let n = r.run.agents.len() as u64;
-            Some(2 * n * n.saturating_sub(1) * u64::from(t_u))
+            Some(2 * n * n.saturating_sub(1) * u64::try_from(t_u).ok()?)
         })
         .max()
 }
 
 /// `pdf_a<agent>_k<step>.svg` for each step asked for.
-fn pdf_figures(w: &mut Writer, record: &Record, options: &Options, trial: &str) -> Result<(), ReportError> {
+fn pdf_figures(w: &mut Writer, record: &Loaded, options: &Options, trial: &str) -> Result<(), ReportError> {
     let agent = options.agent;
     let agents = record.agent_ids();
     if !agents.contains(&agent) {
@@ -295,7 +292,7 @@ fn pdf_figures(w: &mut Writer, record: &Record, options: &Options, trial: &str) 
             let Some(files) = record.pdfs.get(&(est.clone(), who, step)) else { continue };
             let mut mass = vec![0.0; g.nx * g.ny];
             for path in files.values() {
-                let pdf = npy::read(path, g.ny, g.nx)?;
+                let pdf = record::npy::read(path, g.ny, g.nx)?;
                 for (m, v) in mass.iter_mut().zip(&pdf.data) {
                     *m += v;
                 }

@@ -6,7 +6,9 @@
 use std::collections::BTreeMap;
 
 use super::metrics::Curve;
-use super::plans::{PlanAgentSummary, Plans};
+use record::load::Plans;
+use record::plans::Row as PlanRow;
+use record::summary::PlanAgentSummary;
 use crate::score::planning::percentile;
 
 /// tr(P) per tracking robot, at the steps it has one.
@@ -20,7 +22,7 @@ pub fn clearance(plans: &Plans) -> BTreeMap<u16, Curve> {
     curves(plans, |r| r.clearance)
 }
 
-fn curves(plans: &Plans, value: impl Fn(&super::plans::PlanRow) -> Option<f64>) -> BTreeMap<u16, Curve> {
+fn curves(plans: &Plans, value: impl Fn(&PlanRow) -> Option<f64>) -> BTreeMap<u16, Curve> {
     let mut out: BTreeMap<u16, Curve> = BTreeMap::new();
     for r in &plans.rows {
         if let Some(v) = value(r).filter(|v| v.is_finite()) {
@@ -45,7 +47,7 @@ pub fn facts(plans: &Plans) -> Vec<PlanAgentSummary> {
 /// fallbacks by the last step. The final error needs the planner's own
 /// estimate against the truth, which `plans.csv` does not hold.
 pub fn compute(plans: &Plans) -> Vec<PlanAgentSummary> {
-    let mut rows: BTreeMap<u16, Vec<&super::plans::PlanRow>> = BTreeMap::new();
+    let mut rows: BTreeMap<u16, Vec<&PlanRow>> = BTreeMap::new();
     for r in &plans.rows {
         rows.entry(r.agent).or_default().push(r);
     }
@@ -76,7 +78,6 @@ pub fn compute(plans: &Plans) -> Vec<PlanAgentSummary> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::plans::PlanRow;
 
     fn row(step: u32, agent: u16, detected: bool, clearance: f64, localised: bool) -> PlanRow {
         PlanRow {
@@ -89,6 +90,7 @@ mod tests {
             detected,
             tr_p: None,
             localised,
+            ..PlanRow::default()
         }
     }
 

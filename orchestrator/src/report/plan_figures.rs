@@ -6,10 +6,10 @@
 use std::collections::BTreeMap;
 
 use super::metrics;
-use super::plans::Plans;
+use record::load::Plans;
 use super::plots::field::{FieldFigure, ObstacleTrack, RobotTrack, Snapshot, TargetTrack};
 use super::plots::lines::{HLine, Line, LineChart};
-use super::read::Record;
+use record::Loaded;
 use super::{plan_facts, plots, Options, ReportError, Writer};
 
 /// The steps to draw the sensing domains at: the ones asked for (each must
@@ -32,7 +32,7 @@ pub fn snapshot_steps(plans: &Plans, asked: Option<&[u32]>) -> Result<Vec<u32>, 
 }
 
 /// Writes the three figures for `records` (whose first has plans).
-pub(super) fn write(w: &mut Writer, records: &[Record], options: &Options, suffix: &str) -> Result<(), ReportError> {
+pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffix: &str) -> Result<(), ReportError> {
     let first = &records[0];
     let Some(plans) = &first.plans else {
         return Ok(());
@@ -83,7 +83,7 @@ pub(super) fn write(w: &mut Writer, records: &[Record], options: &Options, suffi
 }
 
 /// A hue per robot, by its place among the run's agents.
-fn agent_colours(record: &Record) -> BTreeMap<u16, plotters::style::RGBColor> {
+fn agent_colours(record: &Loaded) -> BTreeMap<u16, plotters::style::RGBColor> {
     record.agent_ids().into_iter().enumerate().map(|(i, a)| (a, plots::estimator_colour(i))).collect()
 }
 
@@ -105,7 +105,7 @@ fn robot_lines(
 }
 
 /// The field figure of one record at `steps`.
-pub fn trajectories(record: &Record, plans: &Plans, steps: &[u32], title: String) -> FieldFigure {
+pub fn trajectories(record: &Loaded, plans: &Plans, steps: &[u32], title: String) -> FieldFigure {
     let g = record.run.grid;
     let colours = agent_colours(record);
     let mut poses = plans.poses.clone();
@@ -177,6 +177,9 @@ type Centres = BTreeMap<u32, (f64, f64)>;
 mod tests {
     use std::path::Path;
 
+    use record::csv_file::to_bytes;
+    use record::{estimates, obstacles, plan_paths, plans, robots, topology, truth};
+
     use super::*;
 
     /// A two-robot record of `steps` steps: robot 0 tracks (tr(P) halves
@@ -199,50 +202,60 @@ mod tests {
             ]
         });
         std::fs::write(dir.join("run.json"), run.to_string()).unwrap();
-        let mut truth = String::from("step,target,x,y\n");
-        let mut robots = String::from("step,agent,x,y,theta\n");
-        let mut estimates = String::from(
-            "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes\n",
-        );
-        let mut plans = format!("{}\n", record::planning::PLANS_HEADER);
-        let mut paths = String::from("step,agent,i,x,y\n");
-        let mut obstacles = String::from("step,obstacle,x,y\n");
+        let (mut truth, mut robots, mut estimates, mut plans, mut paths, mut obstacles) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for k in 1..=steps {
             let x = f64::from(k);
-            truth.push_str(&format!("{k},0,15,5\n"));
-            obstacles.push_str(&format!("{k},0,10,5\n{k},1,{x},8\n"));
+            truth.push(truth::Row { step: k, target: 0, x: 15.0, y: 5.0 });
+            obstacles.push(obstacles::Row { step: k, obstacle: 0, x: 10.0, y: 5.0 });
+            obstacles.push(obstacles::Row { step: k, obstacle: 1, x, y: 8.0 });
             for a in 0..2u16 {
                 let y = 2.0 + 4.0 * f64::from(a);
-                robots.push_str(&format!("{k},{a},{x},{y},0\n"));
-                estimates.push_str(&format!("{k},{a},fifo,0,15,5,15,5,1,{},0,0,0,0\n", 1.0 / x));
-                let tr = if a == 0 { format!("{}", 200.0 / 2f64.powi(k as i32)) } else { String::new() };
-                let planner = if a == 0 { "tracking" } else { "search" };
-                let detected = u8::from(k >= 3 && (a == 0 || k % 2 == 0));
-                plans.push_str(&format!(
-                    "{k},{a},{planner},{},{y},0,1,0,0,0.5,3,{},,{},{},{detected},,,{tr},,1,{}\n",
-                    x + 1.0,
-                    100 * k + u32::from(a),
-                    k / 4,
-                    3.0 - 0.1 * x,
-                    u8::from(k == steps),
-                ));
+                robots.push(robots::Row { step: k, agent: a, x, y, theta: 0.0 });
+                estimates.push(estimates::Row {
+                    step: k,
+                    agent: i64::from(a),
+                    estimator: "fifo".into(),
+                    map_x: 15.0,
+                    map_y: 5.0,
+                    mean_x: 15.0,
+                    mean_y: 5.0,
+                    entropy: 1.0,
+                    error: 1.0 / x,
+                    ..Default::default()
+                });
+                plans.push(plans::Row {
+                    step: k,
+                    agent: a,
+                    planner: if a == 0 { "tracking" } else { "search" }.into(),
+                    next_x: x + 1.0,
+                    next_y: y,
+                    speed: 1.0,
+                    objective: 0.5,
+                    iterations: 3,
+                    solve_us: 100 * k + u32::from(a),
+                    fallbacks: k / 4,
+                    clearance: Some(3.0 - 0.1 * x),
+                    detected: k >= 3 && (a == 0 || k % 2 == 0),
+                    tr_p: (a == 0).then(|| 200.0 / 2f64.powi(k as i32)),
+                    components: 1,
+                    localised: k == steps,
+                    ..Default::default()
+                });
                 for i in 1..=2 {
-                    paths.push_str(&format!("{k},{a},{i},{},{y}\n", x + f64::from(i)));
+                    paths.push(plan_paths::Row { step: k, agent: a, i, x: x + i as f64, y });
                 }
             }
         }
-        for (file, text) in [
-            ("truth.csv", truth),
-            ("robots.csv", robots),
-            ("topology.csv", "step,from,to\n".to_owned()),
-            ("estimates.csv", estimates),
-            ("events.jsonl", String::new()),
-            ("plans.csv", plans),
-            ("plan_paths.csv", paths),
-            ("obstacles.csv", obstacles),
-        ] {
-            std::fs::write(dir.join(file), text).unwrap();
-        }
+        let csv = |file: &str, bytes: Vec<u8>| std::fs::write(dir.join(file), bytes).unwrap();
+        csv("truth.csv", to_bytes(truth::HEADER, &truth).unwrap());
+        csv("robots.csv", to_bytes(robots::HEADER, &robots).unwrap());
+        csv("topology.csv", to_bytes::<topology::Row>(topology::HEADER, &[]).unwrap());
+        csv("estimates.csv", to_bytes(estimates::HEADER, &estimates).unwrap());
+        csv("plans.csv", to_bytes(plans::HEADER, &plans).unwrap());
+        csv("plan_paths.csv", to_bytes(plan_paths::HEADER, &paths).unwrap());
+        csv("obstacles.csv", to_bytes(obstacles::HEADER, &obstacles).unwrap());
+        std::fs::write(dir.join("events.jsonl"), "").unwrap();
     }
 
     #[test]
@@ -299,17 +312,7 @@ mod tests {
 
     #[test]
     fn default_steps_are_four_evenly_spaced_and_asked_ones_must_exist() {
-        let row = |step| crate::report::plans::PlanRow {
-            step,
-            agent: 0,
-            planner: "tracking".into(),
-            solve_us: 1,
-            fallbacks: 0,
-            clearance: None,
-            detected: false,
-            tr_p: None,
-            localised: false,
-        };
+        let row = |step| record::plans::Row { step, planner: "tracking".into(), solve_us: 1, ..Default::default() };
         let p = Plans { rows: (1..=120).map(row).collect(), ..Plans::default() };
         assert_eq!(snapshot_steps(&p, None).unwrap(), [1, 41, 80, 120]);
         assert_eq!(snapshot_steps(&p, Some(&[5, 6])).unwrap(), [5, 6]);

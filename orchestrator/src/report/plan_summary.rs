@@ -5,11 +5,12 @@
 use std::fmt::Write as _;
 
 use super::plan_facts;
-use super::plans::{PlanAgentSummary, Plans};
-use super::read::Record;
+use record::load::Plans;
+use record::summary::PlanAgentSummary;
+use record::Loaded;
 
 /// Appends the section when any record has planned robots.
-pub fn render(out: &mut String, records: &[Record]) {
+pub fn render(out: &mut String, records: &[Loaded]) {
     let with: Vec<(usize, &Plans)> =
         records.iter().enumerate().filter_map(|(i, r)| Some((i, r.plans.as_ref()?))).collect();
     if with.is_empty() {

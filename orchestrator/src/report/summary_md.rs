@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use super::metrics::EstimatorFacts;
-use super::read::{LostAgent, Record};
+use record::summary::LostAgent;
+use record::Loaded;
 use super::CF;
 
 /// Events that every healthy run has; the summary counts the others.
@@ -15,7 +16,7 @@ const ROUTINE_EVENTS: [&str; 2] = ["agent_start", "agent_ready"];
 /// `table` is their (averaged) facts, `bound` the Corollary 4 bound drawn
 /// in `cb_size.svg`, `figures` (file name, what it shows) in order.
 pub fn render(
-    records: &[Record],
+    records: &[Loaded],
     table: &[EstimatorFacts],
     bound: Option<u64>,
     figures: &[(String, String)],
@@ -35,7 +36,7 @@ pub fn render(
     out
 }
 
-fn facts(out: &mut String, records: &[Record], bound: Option<u64>) {
+fn facts(out: &mut String, records: &[Loaded], bound: Option<u64>) {
     let first = &records[0];
     let run = &first.run;
     let _ = writeln!(out, "| fact | value |\n|---|---|");
@@ -112,9 +113,9 @@ fn lost_text(l: &LostAgent) -> String {
     format!("agent {} at step {} ({how})", l.agent, l.step)
 }
 
-fn estimators(out: &mut String, records: &[Record], table: &[EstimatorFacts]) {
+fn estimators(out: &mut String, records: &[Loaded], table: &[EstimatorFacts]) {
     let _ = writeln!(out, "## Estimators\n");
-    let last = records.iter().map(Record::last_step).max().unwrap_or(0);
+    let last = records.iter().map(Loaded::last_step).max().unwrap_or(0);
     let _ = writeln!(
         out,
         "Final values are at step {last}, the mean over the agents that reported it (each agent's \
@@ -160,7 +161,7 @@ fn fixed(v: f64) -> String {
     }
 }
 
-fn events(out: &mut String, records: &[Record]) {
+fn events(out: &mut String, records: &[Loaded]) {
     let mut kinds: BTreeMap<String, usize> = BTreeMap::new();
     for e in records.iter().flat_map(|r| &r.events) {
         let kind = e.get("event").and_then(|v| v.as_str()).unwrap_or("(no kind)");
@@ -196,7 +197,7 @@ fn distinct<T: Ord>(v: impl IntoIterator<Item = T>) -> Vec<T> {
     v
 }
 
-fn or_none(v: Option<u32>) -> String {
+fn or_none(v: Option<usize>) -> String {
     v.map_or("none".to_owned(), |v| v.to_string())
 }
 

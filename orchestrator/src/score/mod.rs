@@ -1,12 +1,16 @@
 //! Scoring against the truth as the run goes: what `summary.json` and the
-//! final table say.
+//! final table say. The figures are `record::figures`'s, fed the same rows
+//! the record holds, so the report computes them from the files alike.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report};
 use protocol::{AgentId, Step};
-use serde_json::{json, Value};
+use record::figures::Tally;
+use record::summary::{EstimatorSummary, LostAgent, MessageSummary, PlanningSummary, Summary, TopologySummary};
+use record::{estimates, topology, EstimateRow};
+use serde_json::Value;
 
 pub mod planning;
 
@@ -14,17 +18,6 @@ use crate::links::{fjsc, LinkSet};
 use record::{CF, CF_AGENT};
 use crate::scenario::Scenario;
 use crate::world::WorldState;
-
-/// The latest step one agent's estimator reported, averaged over targets.
-#[derive(Debug, Clone, Default)]
-struct Latest {
-    step: Step,
-    error: f64,
-    entropy: f64,
-    sent_bytes: u64,
-    link_steps: u64,
-    peak_cb_pairs: u32,
-}
 
 #[derive(Debug, Clone)]
 pub struct Lost {
@@ -36,8 +29,8 @@ pub struct Lost {
 
 #[derive(Debug, Clone, Default)]
 pub struct Scoreboard {
-    /// Keyed by (estimator, agent); CF is agent -1.
-    latest: BTreeMap<(String, i64), Latest>,
+    /// Every agent's estimators and CF, from the rows the record holds.
+    tally: Tally,
     lost: Vec<Lost>,
     estimators: Vec<String>,
     /// What the agents' inboxes did with every message, summed.
@@ -48,20 +41,20 @@ pub struct Scoreboard {
     pub plans: planning::PlanScores,
 }
 
-fn mean_error_entropy<'a>(estimates: impl Iterator<Item = &'a Estimate>, state: &WorldState) -> (f64, f64) {
-    let (mut error, mut entropy, mut n) = (0.0, 0.0, 0.0);
-    for e in estimates {
-        if let Some(truth) = state.targets.get(usize::from(e.target)) {
-            error += e.map.dist(*truth);
-            entropy += e.entropy;
-            n += 1.0;
-        }
-    }
-    if n > 0.0 {
-        (error / n, entropy / n)
-    } else {
-        (f64::NAN, f64::NAN)
-    }
+/// The `estimates.csv` rows of `estimates` of one agent (or CF) at `k`,
+/// those of a target without a truth left out.
+fn rows<'a>(
+    k: Step,
+    agent: i64,
+    estimates: impl Iterator<Item = &'a Estimate>,
+    state: &WorldState,
+) -> Vec<estimates::Row> {
+    estimates
+        .filter_map(|e| {
+            let truth = *state.targets.get(usize::from(e.target))?;
+            Some(EstimateRow::new(k, agent, e.estimator.name(), e, truth).row())
+        })
+        .collect()
 }
 
 impl Scoreboard {
@@ -73,6 +66,7 @@ impl Scoreboard {
 
     pub fn step(&mut self, k: Step, reports: &BTreeMap<AgentId, Report>, state: &WorldState, links: &LinkSet) {
         self.links.push(links.clone());
+        let mut step_rows = Vec::new();
         for (agent, report) in reports {
             let i = &report.inbox;
             self.inbox.accepted += i.accepted;
@@ -82,29 +76,22 @@ impl Scoreboard {
             self.inbox.wrong_sender += i.wrong_sender;
             self.inbox.wrong_step += i.wrong_step;
             self.inbox.invalid += i.invalid;
-            let out_links = links.out_neighbours(*agent).len() as u64;
-            for name in self.estimators.iter().filter(|n| n.as_str() != CF) {
-                let mine: Vec<&Estimate> = report.estimates.iter().filter(|e| e.estimator.name() == name).collect();
-                let Some(first) = mine.first() else { continue };
-                let (error, entropy) = mean_error_entropy(mine.iter().copied(), state);
-                let entry = self.latest.entry((name.clone(), i64::from(*agent))).or_default();
-                entry.step = k;
-                entry.error = error;
-                entry.entropy = entropy;
-                // Every target's estimate carries the same buffer figures.
-                entry.sent_bytes += u64::from(first.sent_bytes);
-                entry.link_steps += out_links;
-                entry.peak_cb_pairs = entry.peak_cb_pairs.max(first.cb_pairs);
-            }
+            // The scenario's estimators only, as the summary lists them.
+            let listed = report.estimates.iter().filter(|e| self.estimators.iter().any(|n| n == e.estimator.name()));
+            step_rows.extend(rows(k, i64::from(*agent), listed, state));
         }
+        let link_rows: Vec<topology::Row> =
+            links.edges().into_iter().map(|(from, to)| topology::Row { step: k, from, to }).collect();
+        self.tally.step(k, &link_rows, &step_rows);
     }
 
     pub fn cf(&mut self, k: Step, estimates: &[Estimate], state: &WorldState) {
-        let (error, entropy) = mean_error_entropy(estimates.iter(), state);
-        let entry = self.latest.entry((CF.to_owned(), CF_AGENT)).or_default();
-        entry.step = k;
-        entry.error = error;
-        entry.entropy = entropy;
+        let mut cf = rows(k, CF_AGENT, estimates.iter(), state);
+        // CF's estimates are recorded under the name `cf`.
+        for r in &mut cf {
+            r.estimator = CF.to_owned();
+        }
+        self.tally.step(k, &[], &cf);
     }
 
     pub fn lost(&mut self, agent: AgentId, step: Step, code: Option<i32>, signal: Option<i32>) {
@@ -119,62 +106,40 @@ impl Scoreboard {
     /// entropy over the agents that reported the last completed step, mean
     /// bytes per link per step, peak CB pairs.
     pub fn summary(&self, steps_completed: Step, wall_time_s: f64) -> Value {
-        let mut estimators = serde_json::Map::new();
-        for name in &self.estimators {
-            let rows: Vec<&Latest> = self
-                .latest
-                .iter()
-                .filter(|((n, _), _)| n == name)
-                .map(|(_, l)| l)
-                .collect();
-            let fin: Vec<&&Latest> = rows.iter().filter(|l| l.step == steps_completed).collect();
-            let mean = |f: fn(&Latest) -> f64| {
-                if fin.is_empty() {
-                    Value::Null
-                } else {
-                    json!(fin.iter().map(|l| f(l)).sum::<f64>() / fin.len() as f64)
-                }
-            };
-            let sent: u64 = rows.iter().map(|l| l.sent_bytes).sum();
-            let link_steps: u64 = rows.iter().map(|l| l.link_steps).sum();
-            estimators.insert(
-                name.clone(),
-                json!({
-                    "final_mean_error": mean(|l| l.error),
-                    "final_mean_entropy": mean(|l| l.entropy),
-                    "mean_bytes_per_link_per_step": if link_steps > 0 { json!(sent as f64 / link_steps as f64) } else { json!(0.0) },
-                    "peak_cb_pairs": rows.iter().map(|l| l.peak_cb_pairs).max().unwrap_or(0),
-                    "agents_at_final_step": fin.len(),
-                }),
-            );
-        }
-        let lost: Vec<Value> = self
+        self.summary_record(steps_completed, wall_time_s).to_json()
+    }
+
+    /// [`Self::summary`] as its type.
+    pub fn summary_record(&self, steps_completed: Step, wall_time_s: f64) -> Summary {
+        let estimators = self
+            .estimators
+            .iter()
+            .map(|name| (name.clone(), EstimatorSummary::from(&self.tally.estimator(name, steps_completed))))
+            .collect();
+        let agents_lost = self
             .lost
             .iter()
-            .map(|l| json!({ "agent": l.agent, "step": l.step, "code": l.code, "signal": l.signal }))
+            .map(|l| LostAgent { agent: l.agent, step: l.step, code: l.code, signal: l.signal })
             .collect();
-        let mut v = json!({
-            "estimators": estimators,
-            "wall_time_s": wall_time_s,
-            "steps_completed": steps_completed,
-            "agents_lost": lost,
-            "topology": {
-                // Definition 1: the smallest T such that the union of every
-                // T consecutive link sets is strongly connected.
-                "frequently_jointly_strongly_connected": fjsc::is_fjsc(&self.links),
-                "interval_bound_t_u": fjsc::interval_bound(&self.links),
-                "dissemination_bound_n_t_u": fjsc::dissemination_bound(&self.links),
-            },
-            "messages": {
-                "accepted": self.inbox.accepted,
-                "dropped_link_down": self.inbox.link_down,
-                "rejected": self.inbox.rejected(),
-            },
-        });
-        if !self.plans.is_empty() {
-            v["planning"] = self.plans.summary();
+        Summary {
+            estimators,
+            wall_time_s: Some(wall_time_s),
+            steps_completed,
+            agents_lost,
+            // Definition 1: the smallest T such that the union of every T
+            // consecutive link sets is strongly connected.
+            topology: Some(TopologySummary {
+                frequently_jointly_strongly_connected: Some(fjsc::is_fjsc(&self.links)),
+                interval_bound_t_u: fjsc::interval_bound(&self.links),
+                dissemination_bound_n_t_u: fjsc::dissemination_bound(&self.links),
+            }),
+            messages: Some(MessageSummary {
+                accepted: u64::from(self.inbox.accepted),
+                dropped_link_down: u64::from(self.inbox.link_down),
+                rejected: u64::from(self.inbox.rejected()),
+            }),
+            planning: (!self.plans.is_empty()).then(|| PlanningSummary { agents: self.plans.summary_agents() }),
         }
-        v
     }
 
     /// The table printed at the end of a run.
@@ -185,17 +150,16 @@ impl Scoreboard {
             "{:>6}  {:<10} {:>6} {:>15} {:>16} {:>16} {:>14}",
             "agent", "estimator", "step", "MAP error [m]", "entropy [nats]", "bytes/link/step", "peak CB pairs"
         );
-        let mut rows: Vec<(&(String, i64), &Latest)> = self.latest.iter().collect();
+        let mut rows: Vec<(&str, i64, &record::figures::AgentTally)> = self.tally.agents().collect();
         // Agents in id order, each with its estimators; CF last.
-        rows.sort_by_key(|((name, agent), _)| (*agent == CF_AGENT, *agent, name.clone()));
-        for ((name, agent), l) in rows {
-            let who = if *agent == CF_AGENT { "CF".to_owned() } else { agent.to_string() };
-            let bytes = if *agent == CF_AGENT || l.link_steps == 0 {
-                "-".to_owned()
-            } else {
-                format!("{:.1}", l.sent_bytes as f64 / l.link_steps as f64)
+        rows.sort_by_key(|(name, agent, _)| (*agent == CF_AGENT, *agent, name.to_string()));
+        for (name, agent, l) in rows {
+            let who = if agent == CF_AGENT { "CF".to_owned() } else { agent.to_string() };
+            let bytes = match l.bytes_per_link_step() {
+                Some(b) if agent != CF_AGENT => format!("{b:.1}"),
+                _ => "-".to_owned(),
             };
-            let cb = if *agent == CF_AGENT { "-".to_owned() } else { l.peak_cb_pairs.to_string() };
+            let cb = if agent == CF_AGENT { "-".to_owned() } else { l.peak_cb_pairs.to_string() };
             let _ = writeln!(
                 out,
                 "{who:>6}  {name:<10} {:>6} {:>15.3} {:>16.3} {bytes:>16} {cb:>14}",

@@ -8,7 +8,8 @@ use std::collections::BTreeMap;
 
 use protocol::planning::PlanReport;
 use protocol::{AgentId, Step};
-use serde_json::{json, Value};
+use record::summary::{PlanAgentSummary, PlanningSummary};
+use serde_json::Value;
 
 #[derive(Debug, Clone, Default)]
 struct Robot {
@@ -65,30 +66,32 @@ impl PlanScores {
         self.robots.is_empty()
     }
 
-    /// `summary.json`'s `planning.agents`.
+    /// `summary.json`'s `planning`.
     pub fn summary(&self) -> Value {
-        let agents: Vec<Value> = self
-            .robots
+        serde_json::to_value(PlanningSummary { agents: self.summary_agents() }).unwrap_or_default()
+    }
+
+    /// `summary.json`'s `planning.agents`, one per planned robot.
+    pub fn summary_agents(&self) -> Vec<PlanAgentSummary> {
+        self.robots
             .iter()
             .map(|(agent, r)| {
                 let mut us = r.solve_us.clone();
                 us.sort_unstable();
-                let in_view = (r.steps_after_detection > 0)
-                    .then(|| f64::from(r.in_view_after_detection) / f64::from(r.steps_after_detection));
-                json!({
-                    "agent": agent,
-                    "first_detection": r.first_detection,
-                    "localised_at": r.localised_at,
-                    "in_view_after_detection": in_view,
-                    "min_clearance": r.min_clearance,
-                    "solve_us_median": percentile(&us, 0.5),
-                    "solve_us_p99": percentile(&us, 0.99),
-                    "fallbacks": r.fallbacks,
-                    "final_error": r.final_error,
-                })
+                PlanAgentSummary {
+                    agent: *agent,
+                    first_detection: r.first_detection,
+                    localised_at: r.localised_at,
+                    in_view_after_detection: (r.steps_after_detection > 0)
+                        .then(|| f64::from(r.in_view_after_detection) / f64::from(r.steps_after_detection)),
+                    min_clearance: r.min_clearance,
+                    solve_us_median: percentile(&us, 0.5),
+                    solve_us_p99: percentile(&us, 0.99),
+                    fallbacks: r.fallbacks,
+                    final_error: r.final_error,
+                }
             })
-            .collect();
-        json!({ "agents": agents })
+            .collect()
     }
 
     /// Lines for the final table.

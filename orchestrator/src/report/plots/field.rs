@@ -6,7 +6,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{draw_legend, number, svg, LegendEntry, PlotError, Swatch, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
-use crate::report::plans::{Domain, Outline};
+use record::run_info::{Domain, Outline};
 
 /// A robot at one of the chosen steps.
 #[derive(Debug, Clone)]

@@ -7,7 +7,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{draw_swatch, number, svg, PlotError, SvgArea, Swatch, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
-use crate::report::read::Grid;
+use record::run_info::Grid;
 
 /// One heatmap: `mass[iy * nx + ix]` (summed over targets when there are
 /// several, as Fig. 3.13 does).

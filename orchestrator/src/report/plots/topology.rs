@@ -4,7 +4,7 @@
 use plotters::prelude::*;
 
 use super::{step_label, svg, PlotError, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
-use crate::report::read::LinkRow;
+use record::topology::Row as LinkRow;
 
 const ROW_H: u32 = 16;
 
