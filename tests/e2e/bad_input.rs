@@ -90,6 +90,5 @@ fn injected_garbage_and_foreign_messages_are_dropped_and_counted() {
         .collect();
     assert!(!victims.contains(&2), "agent 2 does not subscribe to its own service");
     assert_eq!(json(&out.join("summary.json"))["steps_completed"], 40);
-    let estimates = Csv::read(&out.join("estimates.csv"));
-    assert_eq!(estimates.rows.len(), 40 * 7);
+    assert_eq!(estimates(&out).len(), 40 * 7);
 }

@@ -47,17 +47,16 @@ pub fn run_config(cfg: &Path, out: &Path) -> std::process::Output {
 /// Healthy robots' rows of estimates.csv, keyed by (step, agent,
 /// estimator, target); every column but `sent_bytes`, which counts the
 /// links out, and those differ by construction.
-fn healthy_estimates(dir: &Path) -> BTreeMap<(String, String, String, String), Vec<String>> {
-    let csv = Csv::read(&dir.join("estimates.csv"));
-    let sent = csv.col("sent_bytes");
-    csv.records()
-        .iter()
-        .zip(&csv.rows)
-        .filter(|(r, _)| HEALTHY.iter().any(|h| r["agent"] == h.to_string()))
-        .map(|(r, row)| {
-            let key = (r["step"].to_owned(), r["agent"].to_owned(), r["estimator"].to_owned(), r["target"].to_owned());
-            let values = row.iter().enumerate().filter(|(i, _)| *i != sent).map(|(_, v)| v.clone()).collect();
-            (key, values)
+fn healthy_estimates(dir: &Path) -> BTreeMap<(u32, i64, String, u16), String> {
+    estimates(dir)
+        .into_iter()
+        .filter(|r| HEALTHY.iter().any(|&h| i64::try_from(h) == Ok(r.agent)))
+        .map(|mut r| {
+            let key = (r.step, r.agent, r.estimator.clone(), r.target);
+            r.sent_bytes = 0;
+            // Compared as written, bit for bit (a NaN equals itself there).
+            let line = record::csv_file::to_bytes(estimates::HEADER, &[r]).unwrap();
+            (key, String::from_utf8(line).unwrap())
         })
         .collect()
 }
@@ -187,25 +186,24 @@ fn a_robot_that_floods_its_service_costs_only_its_own_messages() {
         assert!(*r == "invalid" || *n == 0, "agent {agent}: {r} {n}");
         assert!([0, 4].contains(agent), "only robot 5's neighbours count duplicates");
     }
-    let normal = Csv::read(&reference(None).join("estimates.csv"));
-    let flooded = Csv::read(&out.join("estimates.csv"));
-    let per_robot = |csv: &Csv, col: &str| -> BTreeMap<(String, String), (u64, f64)> {
-        csv.records()
-            .iter()
-            .filter(|r| r["agent"] != "5" && r["agent"] != "-1")
-            .map(|r| ((r["agent"].to_owned(), r["estimator"].to_owned()), (r["step"].parse().unwrap(), r[col].parse().unwrap())))
-            .filter(|(_, (k, _))| *k == u64::from(STEPS))
+    let normal = estimates(&reference(None));
+    let flooded = estimates(&out);
+    let per_robot = |rows: &[estimates::Row], value: fn(&estimates::Row) -> f64| -> BTreeMap<(i64, String), (u32, f64)> {
+        rows.iter()
+            .filter(|r| r.agent != 5 && r.agent != -1)
+            .map(|r| ((r.agent, r.estimator.clone()), (r.step, value(r))))
+            .filter(|(_, (k, _))| *k == STEPS)
             .collect()
     };
     let cell = 8.0f64.sqrt();
-    let want = per_robot(&normal, "error");
-    let got = per_robot(&flooded, "error");
+    let want = per_robot(&normal, |r| r.error);
+    let got = per_robot(&flooded, |r| r.error);
     assert_eq!(got.len(), want.len());
     for (key, (_, e)) in &want {
         assert!((got[key].1 - e).abs() <= cell, "{key:?}: {} vs {e}", got[key].1);
     }
     // FIFO buffers still carry pairs at the end: the flood starved no one.
-    let fifo_pairs = per_robot(&flooded, "cb_pairs");
+    let fifo_pairs = per_robot(&flooded, |r| f64::from(r.cb_pairs));
     for ((agent, est), (_, pairs)) in &fifo_pairs {
         if est == "fifo" {
             assert!(*pairs >= 6.0, "agent {agent}: {pairs} pairs");

@@ -1,10 +1,11 @@
 //! Helpers shared by the end-to-end tests: running `swarm`, reading the
-//! record back.
+//! record back (with the `record` crate's readers, as any tool would).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+pub use record::{estimates, measurements, plans, robots, topology, truth, RecordDir};
 
 pub const SWARM: &str = env!("CARGO_BIN_EXE_swarm");
 
@@ -91,68 +92,45 @@ pub fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// `events.jsonl`, through the record's reader (a torn last line dropped).
 pub fn events(dir: &Path) -> Vec<serde_json::Value> {
-    let text = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
-    complete_lines(&text)
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("events.jsonl line {l:?}: {e}")))
-        .collect()
+    RecordDir::new(dir).events().unwrap_or_else(|e| panic!("{e}: {:?}", std::error::Error::source(&e)))
 }
 
-/// The lines of a record file that end in their newline: a file cut by a
-/// kill inside its last write may end in a torn line, which is skipped
-/// (as `orchestrator/src/report/read.rs` does); the leftovers test checks
-/// that none occurs in practice.
-pub fn complete_lines(text: &str) -> impl Iterator<Item = &str> {
-    text.split_inclusive('\n').filter(|l| l.ends_with('\n')).map(|l| l.trim_end_matches(['\n', '\r']))
+/// A record file's rows through the record's reader: `csv(dir, "plans.csv")`.
+pub fn csv<T: serde::de::DeserializeOwned>(dir: &Path, file: &str) -> Vec<T> {
+    RecordDir::new(dir).csv(file).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A CSV of the record: header and rows as strings. Our CSVs never quote.
-pub struct Csv {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<String>>,
+pub fn estimates(dir: &Path) -> Vec<estimates::Row> {
+    csv(dir, "estimates.csv")
 }
 
-impl Csv {
-    pub fn read(path: &Path) -> Csv {
-        let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut lines = complete_lines(&text);
-        let header: Vec<String> = lines.next().expect("a header row").split(',').map(str::to_owned).collect();
-        let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_owned).collect()).collect();
-        for (i, r) in rows.iter().enumerate() {
-            assert_eq!(r.len(), header.len(), "{} row {}: {r:?}", path.display(), i + 2);
-        }
-        Csv { header, rows }
-    }
+pub fn topology(dir: &Path) -> Vec<topology::Row> {
+    csv(dir, "topology.csv")
+}
 
-    pub fn col(&self, name: &str) -> usize {
-        self.header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
-    }
+pub fn robots(dir: &Path) -> Vec<robots::Row> {
+    csv(dir, "robots.csv")
+}
 
-    /// Rows as maps from column name to value.
-    pub fn records(&self) -> Vec<BTreeMap<&str, &str>> {
-        self.rows
-            .iter()
-            .map(|r| self.header.iter().map(String::as_str).zip(r.iter().map(String::as_str)).collect())
-            .collect()
-    }
+pub fn truth(dir: &Path) -> Vec<truth::Row> {
+    csv(dir, "truth.csv")
+}
+
+pub fn measurements(dir: &Path) -> Vec<measurements::Row> {
+    csv(dir, "measurements.csv")
+}
+
+pub fn plans(dir: &Path) -> Vec<plans::Row> {
+    csv(dir, "plans.csv")
 }
 
 /// A `.npy` file written by the record: shape and float64 data.
 pub fn npy(path: &Path) -> (Vec<usize>, Vec<f64>) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!(&bytes[..6], b"\x93NUMPY");
-    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
-    assert!(header.contains("'descr': '<f8'"), "{header}");
-    assert!(header.contains("'fortran_order': False"), "{header}");
-    let shape_text = header.split("'shape': (").nth(1).unwrap().split(')').next().unwrap();
-    let shape: Vec<usize> = shape_text.split(',').filter_map(|s| s.trim().parse().ok()).collect();
-    let data: Vec<f64> = bytes[10 + hlen..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-        .collect();
-    assert_eq!(data.len(), shape.iter().product::<usize>());
-    (shape, data)
+    let a = record::npy::parse(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    (vec![a.ny, a.nx], a.data)
 }
 
 pub fn pid_alive(pid: u32) -> bool {
@@ -194,25 +172,15 @@ pub fn agent_pids(run_json: &serde_json::Value) -> Vec<u32> {
         .collect()
 }
 
-/// The last step with rows in estimates.csv (0 if none yet).
+/// The last step with rows in estimates.csv (0 if none yet; the reader
+/// drops a row the writer is still in the middle of).
 pub fn last_step(dir: &Path) -> u32 {
-    let Ok(text) = std::fs::read_to_string(dir.join("estimates.csv")) else { return 0 };
-    text.lines()
-        .skip(1)
-        .filter(|l| l.ends_with(|c: char| c.is_ascii_digit()))
-        .filter_map(|l| l.split(',').next()?.parse().ok())
-        .max()
-        .unwrap_or(0)
+    RecordDir::new(dir).estimates().ok().and_then(|rows| rows.iter().map(|r| r.step).max()).unwrap_or(0)
 }
 
 /// The directed links `topology.csv` lists for `step`.
-pub fn links_at(topology: &Csv, step: u32) -> std::collections::BTreeSet<(u32, u32)> {
-    topology
-        .records()
-        .iter()
-        .filter(|r| r["step"] == step.to_string())
-        .map(|r| (r["from"].parse().unwrap(), r["to"].parse().unwrap()))
-        .collect()
+pub fn links_at(topology: &[topology::Row], step: u32) -> std::collections::BTreeSet<(u32, u32)> {
+    topology.iter().filter(|r| r.step == step).map(|r| (u32::from(r.from), u32::from(r.to))).collect()
 }
 
 /// Held by tests that load both cores (large swarms) and by tests that

@@ -23,22 +23,22 @@ struct Finals {
 }
 
 fn read_trial(dir: &Path, f: &mut Finals) {
-    let steps = json(&dir.join("run.json"))["steps"].as_u64().unwrap().to_string();
-    let mut out_degree: BTreeMap<(String, String), f64> = BTreeMap::new();
-    for r in Csv::read(&dir.join("topology.csv")).records() {
-        *out_degree.entry((r["step"].to_owned(), r["from"].to_owned())).or_default() += 1.0;
+    let steps = json(&dir.join("run.json"))["steps"].as_u64().unwrap();
+    let mut out_degree: BTreeMap<(u32, i64), f64> = BTreeMap::new();
+    for r in topology(dir) {
+        *out_degree.entry((r.step, i64::from(r.from))).or_default() += 1.0;
     }
-    for r in Csv::read(&dir.join("estimates.csv")).records() {
-        let key = (r["estimator"].to_owned(), r["agent"].to_owned());
-        if r["agent"] != "-1" {
-            let links = out_degree.get(&(r["step"].to_owned(), r["agent"].to_owned())).copied().unwrap_or(0.0);
+    for r in estimates(dir) {
+        let key = (r.estimator.clone(), r.agent.to_string());
+        if r.agent != -1 {
+            let links = out_degree.get(&(r.step, r.agent)).copied().unwrap_or(0.0);
             let b = f.bytes.entry(key.0.clone()).or_default();
-            b.0 += r["sent_bytes"].parse::<f64>().unwrap();
+            b.0 += f64::from(r.sent_bytes);
             b.1 += links;
         }
-        if r["step"] == steps {
-            f.error.entry(key.clone()).or_default().push(r["error"].parse().unwrap());
-            f.entropy.entry(key).or_default().push(r["entropy"].parse().unwrap());
+        if u64::from(r.step) == steps {
+            f.error.entry(key.clone()).or_default().push(r.error);
+            f.entropy.entry(key).or_default().push(r.entropy);
         }
     }
 }

@@ -84,7 +84,7 @@ fn live_control_breaks_heals_kills_and_restarts() {
     assert!(restart > kill);
 
     // ... and topology.csv shows its effect.
-    let topology = Csv::read(&out.join("topology.csv"));
+    let topology = topology(&out);
     let ring: BTreeSet<(u32, u32)> = (0..6).flat_map(|i| [(i, (i + 1) % 6), ((i + 1) % 6, i)]).collect();
     assert_eq!(links_at(&topology, down - 1), ring);
     let without_01: BTreeSet<_> = ring.iter().copied().filter(|l| *l != (0, 1) && *l != (1, 0)).collect();
@@ -96,18 +96,17 @@ fn live_control_breaks_heals_kills_and_restarts() {
 
     // The restarted agent reports again, and after healing every agent's
     // FIFO estimate is back within two cells of the target.
-    let estimates = Csv::read(&out.join("estimates.csv"));
-    let records = estimates.records();
-    let last: Vec<_> = records.iter().filter(|r| r["step"] == "60" && r["estimator"] == "fifo").collect();
-    let agents: BTreeSet<&str> = last.iter().map(|r| r["agent"]).collect();
-    assert_eq!(agents, ["0", "1", "2", "3", "4", "5"].into_iter().collect());
+    let rows = estimates(&out);
+    let last: Vec<_> = rows.iter().filter(|r| r.step == 60 && r.estimator == "fifo").collect();
+    let agents: BTreeSet<i64> = last.iter().map(|r| r.agent).collect();
+    assert_eq!(agents, (0..6).collect());
     for r in last {
-        let (x, y): (f64, f64) = (r["map_x"].parse().unwrap(), r["map_y"].parse().unwrap());
-        assert!((x - 62.0).abs() <= 2.5 && (y - 38.0).abs() <= 2.5, "agent {} at ({x}, {y})", r["agent"]);
+        let (x, y) = (r.map_x, r.map_y);
+        assert!((x - 62.0).abs() <= 2.5 && (y - 38.0).abs() <= 2.5, "agent {} at ({x}, {y})", r.agent);
         // The stored PDFs moved past the steps agent 4 was down: its new
         // process said it measured nothing then. On a healed ring a pair
         // needs at most 3 hops, and the track list as many again.
-        let lag: u32 = r["stored_lag"].parse().unwrap();
-        assert!(lag <= 8, "agent {}: stored PDF {lag} steps behind", r["agent"]);
+        let lag = r.stored_lag;
+        assert!(lag <= 8, "agent {}: stored PDF {lag} steps behind", r.agent);
     }
 }

@@ -37,9 +37,10 @@ fn planned_runs_are_deterministic() {
             assert!(fa == fb, "{config}: {f} differs between two runs with the same seed");
         }
         let without_time = |dir: &std::path::Path| {
-            let plans = Csv::read(&dir.join("plans.csv"));
-            let skip = plans.col("solve_us");
-            plans.rows.iter().map(|r| r.iter().enumerate().filter(|(i, _)| *i != skip).map(|(_, v)| v.clone()).collect::<Vec<_>>()).collect::<Vec<_>>()
+            let mut rows = plans(dir);
+            rows.iter_mut().for_each(|r| r.solve_us = 0);
+            // Compared as written: a NaN would never equal itself.
+            record::csv_file::to_bytes(plans::HEADER, &rows).unwrap()
         };
         assert_eq!(without_time(&a), without_time(&b), "{config}: plans.csv differs beyond solve_us");
     }

@@ -36,14 +36,9 @@ fn a_killed_agent_is_noticed_and_the_run_completes() {
     assert_eq!(lost[0]["agent"], 3);
 
     // The others reported every step; agent 3 stopped.
-    let estimates = Csv::read(&out.join("estimates.csv"));
-    let mut at_end: Vec<&str> = Vec::new();
-    let records = estimates.records();
-    for r in records.iter().filter(|r| r["step"] == "30") {
-        at_end.push(r["agent"]);
-    }
+    let mut at_end: Vec<i64> = estimates(&out).iter().filter(|r| r.step == 30).map(|r| r.agent).collect();
     at_end.sort_unstable();
-    assert_eq!(at_end, ["-1", "0", "1", "2", "4", "5"], "CF and the five survivors reach the end");
+    assert_eq!(at_end, [-1, 0, 1, 2, 4, 5], "CF and the five survivors reach the end");
     let table = String::from_utf8_lossy(&output.stdout);
     assert!(table.contains("agent 3 lost"), "{table}");
 
@@ -74,8 +69,7 @@ fn swarm_clean_removes_what_a_killed_run_left() {
     assert_eq!(shm_leftovers(&swarm_id), Vec::<std::path::PathBuf>::new());
     // The record holds the steps before the kill (a row cut by the kill
     // itself may be incomplete; crash-safe records are a later issue).
-    let estimates = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
-    assert!(estimates.lines().count() > 3 * 7);
+    assert!(estimates(&out).len() >= 3 * 7);
 }
 
 /// Agents that cannot start (here: a program that exits at once) make the

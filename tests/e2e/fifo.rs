@@ -14,24 +14,21 @@ use crate::likelihood::{max_diff, StaticRecord};
 
 const CONFIG: &str = "switching6-static.toml";
 
-/// Columns of estimates.csv that are estimates (the buffer columns differ
-/// with trimming by design).
-const ESTIMATE_COLUMNS: [&str; 12] =
-    ["step", "agent", "estimator", "target", "map_x", "map_y", "mean_x", "mean_y", "entropy", "error", "cov_xx", "true_mass"];
-
-fn fifo_rows(dir: &Path) -> Vec<Vec<String>> {
-    let csv = Csv::read(&dir.join("estimates.csv"));
-    let cols: Vec<usize> = ESTIMATE_COLUMNS.iter().map(|c| csv.col(c)).collect();
-    csv.rows
-        .iter()
-        .filter(|r| r[csv.col("estimator")] == "fifo")
-        .map(|r| cols.iter().map(|&c| r[c].clone()).collect())
+/// FIFO's rows of estimates.csv, the columns that are estimates (the
+/// buffer columns differ with trimming by design), floats as bits.
+fn fifo_rows(dir: &Path) -> Vec<(u32, i64, u16, [u64; 8])> {
+    estimates(dir)
+        .into_iter()
+        .filter(|r| r.estimator == "fifo")
+        .map(|r| {
+            let values = [r.map_x, r.map_y, r.mean_x, r.mean_y, r.entropy, r.error, r.cov_xx, r.true_mass];
+            (r.step, r.agent, r.target, values.map(f64::to_bits))
+        })
         .collect()
 }
 
-fn peak_cb(dir: &Path) -> u64 {
-    let csv = Csv::read(&dir.join("estimates.csv"));
-    csv.records().iter().filter(|r| r["estimator"] == "fifo").map(|r| r["cb_pairs"].parse::<u64>().unwrap()).max().unwrap()
+fn peak_cb(dir: &Path) -> u32 {
+    estimates(dir).iter().filter(|r| r.estimator == "fifo").map(|r| r.cb_pairs).max().unwrap()
 }
 
 #[test]
@@ -153,12 +150,10 @@ fn fifo_fuses_what_the_links_delivered_and_lifo_loses_some() {
         lifo_lost_somewhere |= lifo_set.len() < fifo_set.len();
     }
     assert!(lifo_lost_somewhere, "LIFO lost no pair on a switching topology with failures");
-    let estimates = Csv::read(&out.join("estimates.csv"));
-    let lost: u64 = estimates
-        .records()
+    let lost: u64 = estimates(&out)
         .iter()
-        .filter(|r| r["estimator"] == "lifo" && r["step"] == k.to_string())
-        .map(|r| r["lost_pairs"].parse::<u64>().unwrap())
+        .filter(|r| r.estimator == "lifo" && r.step as usize == k)
+        .map(|r| u64::from(r.lost_pairs))
         .sum();
     assert!(lost > 0, "LIFO reports no lost pairs");
 }

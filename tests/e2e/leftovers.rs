@@ -14,19 +14,19 @@ fn kill9(pid: u32) {
     let _ = std::process::Command::new("kill").args(["-9", &pid.to_string()]).status();
 }
 
-/// Every line of `name` ends in its newline (no torn row) and holds as
-/// many fields as the header.
-fn whole_rows(dir: &Path, name: &str) -> Csv {
+/// Every line of `name` ends in its newline (no torn row) and reads as
+/// rows `T` (as many fields as the header, each parsing): their steps.
+fn whole_rows<T: serde::de::DeserializeOwned>(dir: &Path, name: &str, step: fn(&T) -> u32) -> Vec<u32> {
     let text = std::fs::read_to_string(dir.join(name)).unwrap();
     assert!(text.ends_with('\n'), "{name} ends in a partial row: {:?}", text.lines().last());
-    Csv::read(&dir.join(name))
+    csv::<T>(dir, name).iter().map(step).collect()
 }
 
-/// Each step of `csv` up to its last has exactly `per_step` rows.
-fn complete_steps(csv: &Csv, name: &str, per_step: usize) -> u32 {
+/// Each step of `steps` up to its last has exactly `per_step` rows.
+fn complete_steps(steps: &[u32], name: &str, per_step: usize) -> u32 {
     let mut counts: BTreeMap<u32, usize> = BTreeMap::new();
-    for r in &csv.rows {
-        *counts.entry(r[0].parse().unwrap()).or_default() += 1;
+    for s in steps {
+        *counts.entry(*s).or_default() += 1;
     }
     let last = counts.keys().next_back().copied().unwrap_or(0);
     assert_eq!(counts.keys().copied().collect::<Vec<_>>(), (1..=last).collect::<Vec<_>>(), "{name}");
@@ -49,11 +49,12 @@ fn kill_9_of_everything_leaves_a_parsable_record_and_the_next_run_starts_clean()
     wait_for("the agents to die", Duration::from_secs(10), || agent_pids(&run_json).iter().all(|&p| !pid_alive(p)));
 
     // Each file holds whole steps only (six robots, one target, a ring).
-    let truth = complete_steps(&whole_rows(&out, "truth.csv"), "truth.csv", 1);
-    let robots = complete_steps(&whole_rows(&out, "robots.csv"), "robots.csv", 6);
-    let topology = complete_steps(&whole_rows(&out, "topology.csv"), "topology.csv", 12);
-    let measurements = complete_steps(&whole_rows(&out, "measurements.csv"), "measurements.csv", 6);
-    let estimates = complete_steps(&whole_rows(&out, "estimates.csv"), "estimates.csv", 7);
+    let truth = complete_steps(&whole_rows::<truth::Row>(&out, "truth.csv", |r| r.step), "truth.csv", 1);
+    let robots = complete_steps(&whole_rows::<robots::Row>(&out, "robots.csv", |r| r.step), "robots.csv", 6);
+    let topology = complete_steps(&whole_rows::<topology::Row>(&out, "topology.csv", |r| r.step), "topology.csv", 12);
+    let measurements =
+        complete_steps(&whole_rows::<measurements::Row>(&out, "measurements.csv", |r| r.step), "measurements.csv", 6);
+    let estimates = complete_steps(&whole_rows::<estimates::Row>(&out, "estimates.csv", |r| r.step), "estimates.csv", 7);
     assert!(estimates >= 6 && estimates < 40, "killed at step {estimates}");
     for last in [truth, robots, topology, measurements] {
         // The step in progress has its truth and links but not its reports.
@@ -81,7 +82,7 @@ fn kill_9_of_everything_leaves_a_parsable_record_and_the_next_run_starts_clean()
     run("ring6-static-hetero.toml", &next, &["--steps", "10"]);
     assert_eq!(json(&next.join("summary.json"))["steps_completed"], 10);
     assert!(events(&next).iter().all(|e| e["event"] != "messages_rejected"), "the dead run was heard");
-    assert_eq!(Csv::read(&next.join("estimates.csv")).rows.len(), 10 * 7);
+    assert_eq!(crate::common::estimates(&next).len(), 10 * 7);
 
     let cleaned = swarm(&["clean"]).output().unwrap();
     assert!(cleaned.status.success());

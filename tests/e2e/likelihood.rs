@@ -69,20 +69,18 @@ impl StaticRecord {
             .collect();
         let n = sensors.len();
         let mut pose = BTreeMap::new();
-        for r in Csv::read(&out.join("robots.csv")).records() {
-            let key = (r["step"].parse::<usize>().unwrap(), r["agent"].parse::<usize>().unwrap());
-            pose.insert(key, (r["x"].parse::<f64>().unwrap(), r["y"].parse::<f64>().unwrap()));
+        for r in robots(out) {
+            pose.insert((r.step as usize, usize::from(r.agent)), (r.x, r.y));
         }
         let mut links = vec![Vec::new(); steps];
-        for r in Csv::read(&out.join("topology.csv")).records() {
-            let k: usize = r["step"].parse().unwrap();
-            links[k - 1].push((r["from"].parse().unwrap(), r["to"].parse().unwrap()));
+        for r in topology(out) {
+            links[r.step as usize - 1].push((usize::from(r.from), usize::from(r.to)));
         }
         let mut pair_log = BTreeMap::new();
-        for r in Csv::read(&out.join("measurements.csv")).records() {
-            assert_eq!(r["detected"], "1", "unlimited sensors always detect");
-            let (t, j) = (r["step"].parse::<usize>().unwrap(), r["agent"].parse::<usize>().unwrap());
-            let z: f64 = r["z1"].parse().unwrap();
+        for r in measurements(out) {
+            assert!(r.detected, "unlimited sensors always detect");
+            let (t, j) = (r.step as usize, usize::from(r.agent));
+            let z = r.z1.expect("a detection has z1");
             let robot = pose[&(t, j)];
             let l: Vec<f64> = centres.iter().map(|&c| log_likelihood(&sensors[j], robot, z, c)).collect();
             pair_log.insert((j, t), l);

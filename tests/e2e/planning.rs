@@ -20,29 +20,26 @@ struct Planned {
 
 /// Reads `plans.csv` of robot `agent` and checks every planned move stayed
 /// in the field and within one step's reach.
-fn planned(out: &Path, agent: &str) -> Planned {
+fn planned(out: &Path, agent: u16) -> Planned {
     let run = json(&out.join("run.json"));
     let (g, p) = (&run["grid"], &run["planning"]);
     let reach = p["speed"][1].as_f64().unwrap() * p["dt"].as_f64().unwrap() + 1e-6;
-    let plans = Csv::read(&out.join("plans.csv"));
-    let robots = Csv::read(&out.join("robots.csv"));
-    let rows: Vec<_> = plans.records().into_iter().filter(|r| r["agent"] == agent).collect();
+    let rows: Vec<_> = plans(out).into_iter().filter(|r| r.agent == agent).collect();
     assert!(!rows.is_empty(), "no plans of agent {agent}");
-    let poses: Vec<_> = robots.records().into_iter().filter(|r| r["agent"] == agent).collect();
-    let f = |s: &str| s.parse::<f64>().unwrap();
+    let poses: Vec<_> = robots(out).into_iter().filter(|r| r.agent == agent).collect();
     for (r, pose) in rows.iter().zip(&poses) {
-        assert_eq!(r["step"], pose["step"]);
-        let (x, y) = (f(r["next_x"]), f(r["next_y"]));
+        assert_eq!(r.step, pose.step);
+        let (x, y) = (r.next_x, r.next_y);
         assert!(x >= g["x_min"].as_f64().unwrap() && x <= g["x_max"].as_f64().unwrap(), "left the field: {r:?}");
         assert!(y >= g["y_min"].as_f64().unwrap() && y <= g["y_max"].as_f64().unwrap(), "left the field: {r:?}");
-        let moved = (x - f(pose["x"])).hypot(y - f(pose["y"]));
+        let moved = (x - pose.x).hypot(y - pose.y);
         assert!(moved <= reach, "moved {moved} m in one step: {r:?}");
     }
-    let first_detection = rows.iter().find(|r| r["detected"] == "1").map(|r| r["step"].parse().unwrap());
-    let localised_at = rows.iter().find(|r| r["localised"] == "1").map(|r| r["step"].parse().unwrap());
-    let after: Vec<_> = rows.iter().filter(|r| Some(r["step"].parse::<u32>().unwrap()) >= first_detection).collect();
-    let in_view = after.iter().filter(|r| r["detected"] == "1").count() as f64 / after.len().max(1) as f64;
-    let min_clearance = rows.iter().filter(|r| !r["clearance"].is_empty()).map(|r| f(r["clearance"])).reduce(f64::min);
+    let first_detection = rows.iter().find(|r| r.detected).map(|r| r.step);
+    let localised_at = rows.iter().find(|r| r.localised).map(|r| r.step);
+    let after: Vec<_> = rows.iter().filter(|r| Some(r.step) >= first_detection).collect();
+    let in_view = after.iter().filter(|r| r.detected).count() as f64 / after.len().max(1) as f64;
+    let min_clearance = rows.iter().filter_map(|r| r.clearance).reduce(f64::min);
     Planned { first_detection, localised_at, in_view, min_clearance }
 }
 
@@ -56,15 +53,12 @@ fn tracking_finds_the_target_and_keeps_it_in_view() {
     for config in ["track-fov.toml", "track-fov-away.toml"] {
         let out = out_dir(&format!("planning_{config}"));
         run(config, &out, &[]);
-        let p = planned(&out, "0");
+        let p = planned(&out, 0);
         let first = p.first_detection.unwrap_or_else(|| panic!("{config}: target never seen"));
         assert!(p.in_view >= MIN_IN_VIEW, "{config}: in view {:.2} of the steps after {first}", p.in_view);
         // The Kalman estimate ends close to the truth.
-        let plans = Csv::read(&out.join("plans.csv"));
-        let truth = Csv::read(&out.join("truth.csv"));
-        let (last, t) = (plans.records().pop().unwrap(), truth.records().pop().unwrap());
-        let f = |s: &str| s.parse::<f64>().unwrap();
-        let error = (f(last["kalman_x"]) - f(t["x"])).hypot(f(last["kalman_y"]) - f(t["y"]));
+        let (last, t) = (plans(&out).pop().unwrap(), truth(&out).pop().unwrap());
+        let error = (last.kalman_x.unwrap() - t.x).hypot(last.kalman_y.unwrap() - t.y);
         assert!(error < 2.0, "{config}: final Kalman error {error} m");
         no_collisions(&out);
     }
@@ -76,7 +70,7 @@ fn search_localises_the_target_and_never_comes_near_an_obstacle() {
         let out = out_dir(&format!("planning_{config}"));
         run(config, &out, &[]);
         let safe = json(&out.join("run.json"))["planning"]["safe_distance"].as_f64().unwrap();
-        let p = planned(&out, "0");
+        let p = planned(&out, 0);
         assert!(p.first_detection.is_some(), "{config}: target never detected");
         assert!(p.localised_at.is_some(), "{config}: never localised");
         let closest = p.min_clearance.expect("obstacles in the scenario");
@@ -88,8 +82,7 @@ fn search_localises_the_target_and_never_comes_near_an_obstacle() {
 /// The first step at which any robot of the team has localised the target
 /// (the run's length if none did).
 fn team_localised(out: &Path, steps: u32) -> u32 {
-    let plans = Csv::read(&out.join("plans.csv"));
-    plans.records().iter().filter(|r| r["localised"] == "1").map(|r| r["step"].parse().unwrap()).min().unwrap_or(steps)
+    plans(out).iter().filter(|r| r.localised).map(|r| r.step).min().unwrap_or(steps)
 }
 
 #[test]

@@ -33,32 +33,33 @@ fn check_full_record(name: &str, config_name: &str) {
         assert_eq!(a["estimators"], serde_json::json!(["lifo"]));
     }
 
-    let truth = Csv::read(&out.join("truth.csv"));
-    assert_eq!(truth.header, ["step", "target", "x", "y"]);
-    assert_eq!(truth.rows.len(), steps);
-    let robots = Csv::read(&out.join("robots.csv"));
-    assert_eq!(robots.header, ["step", "agent", "x", "y", "theta"]);
-    assert_eq!(robots.rows.len(), steps * 6);
-    let topology = Csv::read(&out.join("topology.csv"));
-    assert_eq!(topology.header, ["step", "from", "to"]);
-    assert_eq!(topology.rows.len(), steps * 12, "a ring of six has 12 directed links");
-    let measurements = Csv::read(&out.join("measurements.csv"));
-    assert_eq!(measurements.header, ["step", "agent", "target", "detected", "z1", "z2"]);
-    assert_eq!(measurements.rows.len(), steps * 6);
-
-    let estimates = Csv::read(&out.join("estimates.csv"));
+    // The header rows are the contract's, whatever the readers accept.
+    let header = |file: &str| -> String {
+        let text = std::fs::read_to_string(out.join(file)).unwrap();
+        text.lines().next().unwrap_or_default().to_owned()
+    };
+    assert_eq!(header("truth.csv"), "step,target,x,y");
+    assert_eq!(header("robots.csv"), "step,agent,x,y,theta");
+    assert_eq!(header("topology.csv"), "step,from,to");
+    assert_eq!(header("measurements.csv"), "step,agent,target,detected,z1,z2");
     let required = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes";
-    assert!(estimates.header.join(",").starts_with(required), "{:?}", estimates.header);
-    assert_eq!(estimates.rows.len(), steps * 7, "six agents and CF per step");
+    let estimates_header = header("estimates.csv");
+    assert!(estimates_header.starts_with(required), "{estimates_header}");
     for extra in ["cov_xx", "cov_xy", "cov_yy", "true_mass", "stored_lag", "lost_pairs", "nees"] {
-        estimates.col(extra);
+        assert!(estimates_header.split(',').any(|c| c == extra), "no column {extra}");
     }
-    for r in estimates.records() {
-        for key in ["map_x", "map_y", "mean_x", "mean_y", "entropy", "error", "nees"] {
-            if key == "nees" && r[key].is_empty() {
-                continue; // a belief in a single cell has no covariance
-            }
-            let v: f64 = r[key].parse().unwrap();
+
+    let truth = truth(&out);
+    assert_eq!(truth.len(), steps);
+    assert_eq!(robots(&out).len(), steps * 6);
+    assert_eq!(topology(&out).len(), steps * 12, "a ring of six has 12 directed links");
+    assert_eq!(measurements(&out).len(), steps * 6);
+    let estimates = estimates(&out);
+    assert_eq!(estimates.len(), steps * 7, "six agents and CF per step");
+    for r in &estimates {
+        let values = [("map_x", r.map_x), ("map_y", r.map_y), ("mean_x", r.mean_x), ("mean_y", r.mean_y), ("entropy", r.entropy), ("error", r.error)];
+        // A belief in a single cell has no covariance, so no NEES.
+        for (key, v) in values.into_iter().chain(r.nees.map(|v| ("nees", v))) {
             assert!(v.is_finite(), "{key} = {v}");
         }
     }
@@ -90,16 +91,16 @@ fn check_full_record(name: &str, config_name: &str) {
         let iy = ((y - grid["y_min"].as_f64().unwrap()) / dy).floor() as i64;
         (ix, iy)
     };
-    let t = &truth.records()[steps - 1];
-    let true_cell = cell(t["x"].parse().unwrap(), t["y"].parse().unwrap());
-    for r in estimates.records().iter().filter(|r| r["step"] == "50") {
-        let map_cell = cell(r["map_x"].parse().unwrap(), r["map_y"].parse().unwrap());
+    let t = &truth[steps - 1];
+    let true_cell = cell(t.x, t.y);
+    for r in estimates.iter().filter(|r| r.step == 50) {
+        let map_cell = cell(r.map_x, r.map_y);
         let off = ((map_cell.0 - true_cell.0).abs(), (map_cell.1 - true_cell.1).abs());
         assert!(
             off.0 <= 2 && off.1 <= 2,
             "agent {} ({}) final MAP cell {map_cell:?}, truth in {true_cell:?}",
-            r["agent"],
-            r["estimator"]
+            r.agent,
+            r.estimator
         );
     }
 

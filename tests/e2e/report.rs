@@ -76,9 +76,8 @@ fn report_draws_every_figure_of_a_two_estimator_run() {
     check_svg(&dir, "cb_size.svg", "Communication buffer size", ["step", "CB size [pairs]"], &cb);
 
     // The raster labels every directed link that was ever up.
-    let topology = Csv::read(&out.join("topology.csv"));
     let links: std::collections::BTreeSet<String> =
-        topology.records().iter().map(|r| format!("{}->{}", r["from"], r["to"])).collect();
+        topology(&out).iter().map(|r| format!("{}->{}", r.from, r.to)).collect();
     let links: Vec<String> = links.into_iter().collect();
     check_svg(&dir, "topology.svg", "Links up at each step", ["step", "directed link (from->to)"], &links);
 

@@ -43,17 +43,16 @@ fn a_crashed_robot_is_restarted_and_its_fifo_estimate_converges_back() {
     // The successor reports from its first step to the end, and its FIFO
     // belief ends as good as the others': within a cell of the worst
     // healthy robot's error and half a nat of its entropy.
-    let estimates = Csv::read(&out.join("estimates.csv"));
-    let rows = estimates.records();
-    let fifo = |agent: &str, step: u64| {
+    let rows = estimates(&out);
+    let fifo = |agent: i64, step: u64| {
         rows.iter()
-            .find(|r| r["agent"] == agent && r["estimator"] == "fifo" && r["step"] == step.to_string())
-            .map(|r| (r["error"].parse::<f64>().unwrap(), r["entropy"].parse::<f64>().unwrap()))
+            .find(|r| r.agent == agent && r.estimator == "fifo" && u64::from(r.step) == step)
+            .map(|r| (r.error, r.entropy))
     };
     let last = u64::from(STEPS);
-    let rejoined = (first_step..=last).find_map(|k| fifo("5", k)).expect("the successor reported");
-    let (error, entropy) = fifo("5", last).expect("robot 5 reports the last step");
-    let healthy: Vec<(f64, f64)> = (0..5).map(|a| fifo(&a.to_string(), last).unwrap()).collect();
+    let rejoined = (first_step..=last).find_map(|k| fifo(5, k)).expect("the successor reported");
+    let (error, entropy) = fifo(5, last).expect("robot 5 reports the last step");
+    let healthy: Vec<(f64, f64)> = (0..5).map(|a| fifo(a, last).unwrap()).collect();
     let worst = healthy.iter().map(|h| h.0).fold(0.0, f64::max);
     let vaguest = healthy.iter().map(|h| h.1).fold(0.0, f64::max);
     let cell = (2.0f64 * 2.0 + 2.0 * 2.0).sqrt();

@@ -31,12 +31,11 @@ fn check_scale_run(n: usize, dir: &Path) {
     assert_eq!(started, n, "{n} agents: agent_start events");
 
     // One FIFO row per agent per step, none missing.
-    let estimates = Csv::read(&dir.join("estimates.csv"));
-    let rows = estimates.records();
-    let fifo: Vec<_> = rows.iter().filter(|r| r["estimator"] == "fifo").collect();
+    let rows = estimates(dir);
+    let fifo: Vec<_> = rows.iter().filter(|r| r.estimator == "fifo").collect();
     for step in 1..=STEPS {
-        let agents: std::collections::BTreeSet<&str> =
-            fifo.iter().filter(|r| r["step"] == step.to_string()).map(|r| r["agent"]).collect();
+        let agents: std::collections::BTreeSet<i64> =
+            fifo.iter().filter(|r| r.step == step).map(|r| r.agent).collect();
         assert_eq!(agents.len(), n, "{n} agents: step {step} has reports from {} agents", agents.len());
     }
 
@@ -44,10 +43,7 @@ fn check_scale_run(n: usize, dir: &Path) {
     // most of the far ones too) are within a few cells of CF, and none is
     // lost in the field (cells are 1 m; a broken filter is tens off).
     let at_last = |estimator: &str| -> Vec<f64> {
-        rows.iter()
-            .filter(|r| r["estimator"] == estimator && r["step"] == STEPS.to_string())
-            .map(|r| r["error"].parse::<f64>().expect("a numeric error"))
-            .collect()
+        rows.iter().filter(|r| r.estimator == estimator && r.step == STEPS).map(|r| r.error).collect()
     };
     let last = at_last("fifo");
     let cf = at_last("cf");
@@ -57,7 +53,7 @@ fn check_scale_run(n: usize, dir: &Path) {
     assert!(last.iter().all(|e| *e < LOST_M), "{n} agents: an estimate is lost: {last:?}");
 
     // The links did change as the robots moved.
-    let topology = Csv::read(&dir.join("topology.csv"));
+    let topology = topology(dir);
     let changed = (2..=STEPS).filter(|&k| links_at(&topology, k) != links_at(&topology, k - 1)).count();
     assert!(changed > 0, "{n} agents: the random geometric links never changed");
 }

@@ -26,7 +26,7 @@ fn scheduled_actions_take_effect_at_their_steps() {
     assert_eq!(control_steps("kill"), [20]);
     assert_eq!(control_steps("restart"), [25]);
 
-    let topology = Csv::read(&out.join("topology.csv"));
+    let topology = topology(&out);
     let ring: BTreeSet<(u32, u32)> = (0..6).flat_map(|i| [(i, (i + 1) % 6), ((i + 1) % 6, i)]).collect();
     for step in [4, 10, 11, 16, 29, 33] {
         assert_eq!(links_at(&topology, step), ring, "step {step}");
@@ -43,13 +43,8 @@ fn scheduled_actions_take_effect_at_their_steps() {
     }
 
     assert!(events.iter().any(|e| e["event"] == "agent_exit" && e["agent"] == 2 && e["signal"] == 9));
-    let estimates = Csv::read(&out.join("estimates.csv"));
-    let reported: BTreeSet<u32> = estimates
-        .records()
-        .iter()
-        .filter(|r| r["agent"] == "2" && r["estimator"] == "fifo")
-        .map(|r| r["step"].parse().unwrap())
-        .collect();
+    let reported: BTreeSet<u32> =
+        estimates(&out).iter().filter(|r| r.agent == 2 && r.estimator == "fifo").map(|r| r.step).collect();
     assert!(reported.contains(&19) && !reported.contains(&21) && reported.contains(&40), "{reported:?}");
 }
 
@@ -69,13 +64,12 @@ fn the_realtime_clock_runs_and_fifo_converges() {
     assert_eq!(json(&out.join("summary.json"))["steps_completed"], 24);
     // A report that misses its step's slot is not recorded for that step,
     // so judge each agent by its last recorded FIFO estimate.
-    let estimates = Csv::read(&out.join("estimates.csv"));
-    let records = estimates.records();
+    let rows = estimates(&out);
     for agent in 0..6 {
-        let mine: Vec<_> = records.iter().filter(|r| r["agent"] == agent.to_string() && r["estimator"] == "fifo").collect();
+        let mine: Vec<_> = rows.iter().filter(|r| r.agent == agent && r.estimator == "fifo").collect();
         assert!(mine.len() >= 12, "agent {agent} made only {} of 24 steps", mine.len());
         let last = mine.last().unwrap();
-        let (x, y): (f64, f64) = (last["map_x"].parse().unwrap(), last["map_y"].parse().unwrap());
-        assert!((x - 62.0).abs() <= 2.5 && (y - 38.0).abs() <= 2.5, "agent {agent} at ({x}, {y}) at step {}", last["step"]);
+        let (x, y) = (last.map_x, last.map_y);
+        assert!((x - 62.0).abs() <= 2.5 && (y - 38.0).abs() <= 2.5, "agent {agent} at ({x}, {y}) at step {}", last.step);
     }
 }

@@ -4,7 +4,9 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::common::{json, out_dir, run, swarm, Csv, RECORD_FILES};
+use record::aggregate;
+
+use crate::common::{csv, estimates, json, out_dir, robots, run, swarm, truth, RECORD_FILES};
 
 const CONFIG: &str = "ring6-static-hetero.toml";
 const TRIALS: usize = 3;
@@ -35,17 +37,9 @@ fn trial_dir(out: &Path, i: usize) -> std::path::PathBuf {
     out.join(format!("trial-{i:03}"))
 }
 
-/// (step, agent) -> (x, y) of robots.csv, or (step, target) of truth.csv.
-fn positions(csv: &Csv, who: &str) -> BTreeMap<(u32, i64), (f64, f64)> {
-    csv.records()
-        .iter()
-        .map(|r| {
-            (
-                (r["step"].parse().unwrap(), r[who].parse().unwrap()),
-                (r["x"].parse().unwrap(), r["y"].parse().unwrap()),
-            )
-        })
-        .collect()
+/// (step, agent or target) -> (x, y).
+fn positions(rows: impl Iterator<Item = (u32, u16, f64, f64)>) -> BTreeMap<(u32, i64), (f64, f64)> {
+    rows.map(|(step, who, x, y)| ((step, i64::from(who)), (x, y))).collect()
 }
 
 /// What aggregate.csv must hold, from the trials' estimates.csv: per
@@ -55,17 +49,9 @@ type Samples = BTreeMap<(u32, String, u32), Vec<Vec<(f64, f64)>>>;
 fn samples(out: &Path) -> Samples {
     let mut all = Samples::new();
     for i in 0..TRIALS {
-        let est = Csv::read(&trial_dir(out, i).join("estimates.csv"));
         let mut mine: BTreeMap<(u32, String, u32), Vec<(f64, f64)>> = BTreeMap::new();
-        for r in est.records() {
-            let key = (
-                r["step"].parse().unwrap(),
-                r["estimator"].to_owned(),
-                r["target"].parse().unwrap(),
-            );
-            mine.entry(key)
-                .or_default()
-                .push((r["error"].parse().unwrap(), r["entropy"].parse().unwrap()));
+        for r in estimates(&trial_dir(out, i)) {
+            mine.entry((r.step, r.estimator, u32::from(r.target))).or_default().push((r.error, r.entropy));
         }
         for (k, v) in mine {
             all.entry(k).or_default().push(v);
@@ -74,13 +60,11 @@ fn samples(out: &Path) -> Samples {
     all
 }
 
-fn check_value(row: &BTreeMap<&str, &str>, col: &str, want: Option<f64>) {
-    match want {
-        None => assert_eq!(row[col], "", "{col} of {row:?}"),
-        Some(w) => {
-            let got: f64 = row[col].parse().unwrap_or_else(|_| panic!("{col} of {row:?}"));
-            assert!(close(got, w), "{col} of {row:?}: {got} != recomputed {w}");
-        }
+fn check_value(row: &aggregate::Row, col: &str, got: Option<f64>, want: Option<f64>) {
+    match (got, want) {
+        (got, None) => assert_eq!(got, None, "{col} of {row:?}"),
+        (Some(got), Some(w)) => assert!(close(got, w), "{col} of {row:?}: {got} != recomputed {w}"),
+        (None, Some(_)) => panic!("{col} of {row:?} is empty"),
     }
 }
 
@@ -103,9 +87,8 @@ fn trials_are_independent_records_with_a_recomputable_aggregate() {
         }
         assert!(dir.join("pdf/cf").is_dir(), "{}: no pdf/cf", dir.display());
         assert_eq!(json(&dir.join("summary.json"))["steps_completed"], STEPS);
-        let est = Csv::read(&dir.join("estimates.csv"));
         assert_eq!(
-            est.rows.len(),
+            estimates(&dir).len(),
             STEPS as usize * (AGENTS + 1),
             "{}: one lifo row per agent, one cf",
             dir.display()
@@ -120,8 +103,8 @@ fn trials_are_independent_records_with_a_recomputable_aggregate() {
             g["y_min"].as_f64().unwrap(),
             g["y_max"].as_f64().unwrap(),
         );
-        let robots = positions(&Csv::read(&dir.join("robots.csv")), "agent");
-        let truth = positions(&Csv::read(&dir.join("truth.csv")), "target");
+        let robots = positions(robots(&dir).into_iter().map(|r| (r.step, r.agent, r.x, r.y)));
+        let truth = positions(truth(&dir).into_iter().map(|r| (r.step, r.target, r.x, r.y)));
         assert_eq!((robots.len(), truth.len()), (AGENTS * STEPS as usize, STEPS as usize));
         for (&(step, who), &(x, y)) in robots.iter().chain(truth.iter()) {
             assert!(
@@ -156,33 +139,36 @@ fn trials_are_independent_records_with_a_recomputable_aggregate() {
     assert!(!seeds.contains(&1));
 
     // aggregate.csv equals a recomputation from the trials' estimates.csv.
-    let agg = Csv::read(&out.join("aggregate.csv"));
+    let text = std::fs::read_to_string(out.join("aggregate.csv")).unwrap();
     assert_eq!(
-        agg.header.join(","),
-        "step,estimator,target,trials,samples,error_mean,error_sd_trials,error_sd_pooled,entropy_mean,entropy_sd_trials,entropy_sd_pooled"
+        text.lines().next(),
+        Some("step,estimator,target,trials,samples,error_mean,error_sd_trials,error_sd_pooled,entropy_mean,entropy_sd_trials,entropy_sd_pooled")
     );
+    let agg: Vec<aggregate::Row> = csv(&out, "aggregate.csv");
     let want = samples(&out);
     assert_eq!(want.len(), STEPS as usize * 2, "lifo and cf, one target");
-    assert_eq!(agg.rows.len(), want.len());
+    assert_eq!(agg.len(), want.len());
     let mut seen = Vec::new();
-    for row in agg.records() {
-        let key = (
-            row["step"].parse().unwrap(),
-            row["estimator"].to_owned(),
-            row["target"].parse().unwrap(),
-        );
+    for row in &agg {
+        let key = (row.step, row.estimator.clone(), row.target);
         let per_trial = want.get(&key).unwrap_or_else(|| panic!("unexpected row {row:?}"));
-        assert_eq!(row["trials"], TRIALS.to_string());
+        assert_eq!(row.trials, TRIALS);
         let n = if key.1 == "cf" { TRIALS } else { TRIALS * AGENTS };
-        assert_eq!(row["samples"], n.to_string());
+        assert_eq!(row.samples, n);
         for (name, pick) in [("error", 0), ("entropy", 1)] {
             let value = |s: &(f64, f64)| if pick == 0 { s.0 } else { s.1 };
             let trial_means: Vec<f64> =
                 per_trial.iter().map(|t| mean(&t.iter().map(value).collect::<Vec<_>>())).collect();
             let pooled: Vec<f64> = per_trial.iter().flatten().map(value).collect();
-            check_value(&row, &format!("{name}_mean"), Some(mean(&trial_means)));
-            check_value(&row, &format!("{name}_sd_trials"), sd(&trial_means));
-            check_value(&row, &format!("{name}_sd_pooled"), sd(&pooled));
+            let got = if pick == 0 {
+                [row.error_mean, row.error_sd_trials.unwrap_or(f64::NAN), row.error_sd_pooled.unwrap_or(f64::NAN)]
+            } else {
+                [row.entropy_mean, row.entropy_sd_trials.unwrap_or(f64::NAN), row.entropy_sd_pooled.unwrap_or(f64::NAN)]
+            };
+            let got = got.map(|v| (!v.is_nan()).then_some(v));
+            check_value(row, &format!("{name}_mean"), got[0], Some(mean(&trial_means)));
+            check_value(row, &format!("{name}_sd_trials"), got[1], sd(&trial_means));
+            check_value(row, &format!("{name}_sd_pooled"), got[2], sd(&pooled));
         }
         seen.push(key);
     }
@@ -226,12 +212,8 @@ fn trials_are_independent_records_with_a_recomputable_aggregate() {
             assert_eq!(f["min"].as_f64(), Some(min), "{est}.{ours}");
         }
         // The final error of aggregate.csv's last step is the same mean.
-        let last = agg
-            .records()
-            .into_iter()
-            .find(|r| r["step"] == steps && r["estimator"] == est)
-            .unwrap();
-        check_value(&last, "error_mean", e["final_error"]["mean"].as_f64());
+        let last = agg.iter().find(|r| r.step == STEPS && r.estimator == est).unwrap();
+        check_value(last, "error_mean", Some(last.error_mean), e["final_error"]["mean"].as_f64());
     }
     assert!(aj["estimators"]["lifo"]["bytes_per_link_per_step"]["mean"].as_f64().unwrap() > 0.0);
 

@@ -4,14 +4,15 @@
 //! the runs in memory, so it can be checked against the records alone.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::Path;
+
+use record::{aggregate, estimates, RecordDir};
 
 use super::summary::TrialEntry;
 use super::{io_at, mean_sd, TrialError};
 
 /// The header of `aggregate.csv`.
-pub const AGGREGATE_HEADER: &str = "step,estimator,target,trials,samples,error_mean,error_sd_trials,error_sd_pooled,entropy_mean,entropy_sd_trials,entropy_sd_pooled";
+pub const AGGREGATE_HEADER: &str = aggregate::HEADER;
 
 /// A row's place: step, estimator (by its rank in the order rows are
 /// written) and target.
@@ -33,28 +34,34 @@ pub fn write_aggregate_csv(
     // Per key, the samples of each trial that has any, in trial order.
     let mut all: BTreeMap<Key, Vec<Vec<Sample>>> = BTreeMap::new();
     for t in trials {
-        let path = out.join(&t.dir).join("estimates.csv");
-        let text = std::fs::read_to_string(&path).map_err(io_at(&path))?;
-        for (key, samples) in read_estimates(&text, &path, &mut names)? {
+        let rows = RecordDir::new(out.join(&t.dir)).estimates()?;
+        for (key, samples) in samples(&rows, &mut names) {
             all.entry(key).or_default().push(samples);
         }
     }
-    let mut csv = String::with_capacity(64 * (all.len() + 1));
-    csv.push_str(AGGREGATE_HEADER);
-    csv.push('\n');
-    for ((step, rank, target), per_trial) in &all {
-        let error = Columns::of(per_trial, |s| s.0);
-        let entropy = Columns::of(per_trial, |s| s.1);
-        let _ = writeln!(
-            csv,
-            "{step},{},{target},{},{},{error},{entropy}",
-            names[*rank],
-            per_trial.len(),
-            per_trial.iter().map(Vec::len).sum::<usize>(),
-        );
-    }
+    let rows: Vec<aggregate::Row> = all
+        .iter()
+        .map(|((step, rank, target), per_trial)| {
+            let error = Columns::of(per_trial, |s| s.0);
+            let entropy = Columns::of(per_trial, |s| s.1);
+            aggregate::Row {
+                step: *step,
+                estimator: names[*rank].clone(),
+                target: *target,
+                trials: per_trial.len(),
+                samples: per_trial.iter().map(Vec::len).sum(),
+                error_mean: error.mean,
+                error_sd_trials: error.sd_trials,
+                error_sd_pooled: error.sd_pooled,
+                entropy_mean: entropy.mean,
+                entropy_sd_trials: entropy.sd_trials,
+                entropy_sd_pooled: entropy.sd_pooled,
+            }
+        })
+        .collect();
     let path = out.join("aggregate.csv");
-    std::fs::write(&path, csv).map_err(io_at(&path))
+    let bytes = record::csv_file::to_bytes(AGGREGATE_HEADER, &rows).map_err(|e| TrialError::Io { path: path.clone(), source: e.into() })?;
+    std::fs::write(&path, bytes).map_err(io_at(&path))
 }
 
 /// `mean,sd_trials,sd_pooled` of one quantity at one key.
@@ -74,78 +81,41 @@ impl Columns {
     }
 }
 
-impl std::fmt::Display for Columns {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
-        write!(f, "{},{},{}", self.mean, opt(self.sd_trials), opt(self.sd_pooled))
-    }
-}
-
-/// One trial's `estimates.csv`: its samples by key, agents in file order.
-/// Columns are found by name (RECORD.md lets writers add columns).
-fn read_estimates(
-    text: &str,
-    path: &Path,
-    names: &mut Vec<String>,
-) -> Result<BTreeMap<Key, Vec<Sample>>, TrialError> {
-    let bad = |line: usize, reason: String| TrialError::Csv { path: path.to_owned(), line, reason };
-    let mut lines = text.lines();
-    let header: Vec<&str> =
-        lines.next().ok_or_else(|| bad(1, "empty file, no header".into()))?.split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| bad(1, format!("the header has no column `{name}`")))
-    };
-    let (c_step, c_est, c_target) = (col("step")?, col("estimator")?, col("target")?);
-    let (c_error, c_entropy) = (col("error")?, col("entropy")?);
+/// One trial's estimates: its samples by key, agents in file order.
+fn samples(rows: &[estimates::Row], names: &mut Vec<String>) -> BTreeMap<Key, Vec<Sample>> {
     let mut samples: BTreeMap<Key, Vec<Sample>> = BTreeMap::new();
-    for (i, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
-        let n = i + 2;
-        let fields: Vec<&str> = line.split(',').collect();
-        if fields.len() != header.len() {
-            return Err(bad(
-                n,
-                format!("{} fields, the header has {}", fields.len(), header.len()),
-            ));
-        }
-        let number = |c: usize| -> Result<f64, TrialError> {
-            fields[c]
-                .parse()
-                .map_err(|_| bad(n, format!("{}: not a number: {:?}", header[c], fields[c])))
-        };
-        let int = |c: usize| -> Result<u32, TrialError> {
-            fields[c].parse().map_err(|_| {
-                bad(n, format!("{}: not a non-negative integer: {:?}", header[c], fields[c]))
-            })
-        };
-        let estimator = fields[c_est];
-        let rank = match names.iter().position(|e| e == estimator) {
-            Some(r) => r,
+    for r in rows {
+        let rank = match names.iter().position(|e| *e == r.estimator) {
+            Some(rank) => rank,
             None => {
-                names.push(estimator.to_owned());
+                names.push(r.estimator.clone());
                 names.len() - 1
             }
         };
-        let key = (int(c_step)?, rank, int(c_target)?);
-        samples.entry(key).or_default().push((number(c_error)?, number(c_entropy)?));
+        samples.entry((r.step, rank, u32::from(r.target))).or_default().push((r.error, r.entropy));
     }
-    Ok(samples)
+    samples
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const HEADER: &str = "step,agent,estimator,target,entropy,error,extra";
-
-    fn trial_dir(out: &Path, name: &str, rows: &[&str]) -> TrialEntry {
+    fn trial_dir(out: &Path, name: &str, rows: &[(u32, i64, &str, f64, f64)]) -> TrialEntry {
         let dir = out.join(name);
         std::fs::create_dir_all(&dir).unwrap();
-        let text =
-            std::iter::once(HEADER).chain(rows.iter().copied()).collect::<Vec<_>>().join("\n");
-        std::fs::write(dir.join("estimates.csv"), text + "\n").unwrap();
+        let rows: Vec<estimates::Row> = rows
+            .iter()
+            .map(|&(step, agent, estimator, entropy, error)| estimates::Row {
+                step,
+                agent,
+                estimator: estimator.into(),
+                entropy,
+                error,
+                ..Default::default()
+            })
+            .collect();
+        std::fs::write(dir.join("estimates.csv"), record::csv_file::to_bytes(estimates::HEADER, &rows).unwrap()).unwrap();
         TrialEntry { trial: 0, dir: name.to_owned(), seed: 0 }
     }
 
@@ -153,18 +123,12 @@ mod tests {
     fn sums_up_over_agents_then_trials() {
         let out = std::env::temp_dir().join(format!("trials-aggregate-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let a = trial_dir(
-            &out,
-            "trial-000",
-            &["1,0,lifo,0,2,1,x", "1,1,lifo,0,4,3,x", "1,-1,cf,0,1,0.5,x"],
-        );
-        let b = trial_dir(
-            &out,
-            "trial-001",
-            &["1,0,lifo,0,6,5,x", "1,-1,cf,0,3,1.5,x", "2,0,lifo,0,1,1,x"],
-        );
+        let a = trial_dir(&out, "trial-000", &[(1, 0, "lifo", 2.0, 1.0), (1, 1, "lifo", 4.0, 3.0), (1, -1, "cf", 1.0, 0.5)]);
+        let b = trial_dir(&out, "trial-001", &[(1, 0, "lifo", 6.0, 5.0), (1, -1, "cf", 3.0, 1.5), (2, 0, "lifo", 1.0, 1.0)]);
         write_aggregate_csv(&out, &[a, b], &["lifo".into(), "cf".into()]).unwrap();
         let text = std::fs::read_to_string(out.join("aggregate.csv")).unwrap();
+        let back: Vec<aggregate::Row> = RecordDir::new(&out).csv("aggregate.csv").unwrap();
+        let _ = std::fs::remove_dir_all(&out);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], AGGREGATE_HEADER);
         // lifo step 1: trial means 2 and 5 (error), 3 and 6 (entropy);
@@ -177,16 +141,20 @@ mod tests {
         // Step 2 has one trial, one sample: no spread.
         assert_eq!(lines[3], "2,lifo,0,1,1,1,,,1,,");
         assert_eq!(lines.len(), 4);
-        let _ = std::fs::remove_dir_all(&out);
+        assert_eq!((back.len(), back[2].error_sd_trials, back[1].estimator.as_str()), (3, None, "cf"));
     }
 
     #[test]
     fn a_broken_row_names_its_file_and_line() {
-        let mut names = Vec::new();
-        let text = format!("{HEADER}\n1,0,lifo,0,2,1,x\n1,0,lifo,0,oops,1,x\n");
-        let e = read_estimates(&text, Path::new("t/estimates.csv"), &mut names).unwrap_err();
-        assert_eq!(e.to_string(), "t/estimates.csv:3: entropy: not a number: \"oops\"");
-        let e = read_estimates("step,agent\n", Path::new("e.csv"), &mut names).unwrap_err();
-        assert!(e.to_string().contains("no column `estimator`"), "{e}");
+        let out = std::env::temp_dir().join(format!("trials-aggregate-bad-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let t = trial_dir(&out, "trial-000", &[(1, 0, "lifo", 2.0, 1.0), (1, 1, "lifo", 4.0, 3.0)]);
+        let path = out.join("trial-000/estimates.csv");
+        let text = std::fs::read_to_string(&path).unwrap().replacen(",lifo,0,0,0,0,0,4,", ",lifo,0,0,0,0,0,oops,", 1);
+        std::fs::write(&path, text).unwrap();
+        let e = write_aggregate_csv(&out, &[t], &[]).unwrap_err();
+        let _ = std::fs::remove_dir_all(&out);
+        let e = e.to_string();
+        assert!(e.contains("trial-000/estimates.csv:3: column entropy:"), "{e}");
     }
 }

@@ -94,10 +94,10 @@ pub enum TrialError {
         #[source]
         source: std::io::Error,
     },
-    /// A trial's `estimates.csv` is malformed.
-    #[error("{}:{line}: {reason}", path.display())]
-    Csv { path: PathBuf, line: usize, reason: String },
-    /// A trial's `summary.json` is malformed.
+    /// A trial's record (`estimates.csv`, `summary.json`) does not read.
+    #[error(transparent)]
+    Read(#[from] record::ReadError),
+    /// A trial's `summary.json` lacks a figure the aggregate needs.
     #[error("{}: {reason}", path.display())]
     Json { path: PathBuf, reason: String },
 }

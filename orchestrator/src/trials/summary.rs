@@ -8,7 +8,8 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use super::{io_at, mean_sd, TrialError};
-use record::CF;
+use record::summary::EstimatorSummary;
+use record::{RecordDir, CF};
 use crate::scenario::Scenario;
 
 /// A trial that ran: what `aggregate.json` lists.
@@ -21,12 +22,12 @@ pub struct TrialEntry {
     pub seed: u64,
 }
 
-/// The `summary.json` figures summed up: (key in `aggregate.json`, key in
-/// `summary.json`'s per-estimator object).
-const FIGURES: [(&str, &str); 3] = [
-    ("final_error", "final_mean_error"),
-    ("final_entropy", "final_mean_entropy"),
-    ("bytes_per_link_per_step", "mean_bytes_per_link_per_step"),
+/// The `summary.json` figures summed up: (key in `aggregate.json`, the
+/// figure of `summary.json`'s per-estimator object).
+const FIGURES: [(&str, fn(&EstimatorSummary) -> Option<f64>); 3] = [
+    ("final_error", |e| e.final_mean_error),
+    ("final_entropy", |e| e.final_mean_entropy),
+    ("bytes_per_link_per_step", |e| Some(e.mean_bytes_per_link_per_step)),
 ];
 
 /// Writes `out/aggregate.json` from the trials' `summary.json` and returns
@@ -42,39 +43,31 @@ pub fn write_aggregate_json(
     let mut listed = Vec::with_capacity(trials.len());
     let mut wall = 0.0;
     for t in trials {
-        let path = out.join(&t.dir).join("summary.json");
-        let text = std::fs::read_to_string(&path).map_err(io_at(&path))?;
-        let s: Value = serde_json::from_str(&text)
-            .map_err(|e| TrialError::Json { path: path.clone(), reason: e.to_string() })?;
-        let missing =
-            |key: &str| TrialError::Json { path: path.clone(), reason: format!("no `{key}`") };
-        let steps = s["steps_completed"].as_u64().ok_or_else(|| missing("steps_completed"))?;
-        let lost = s["agents_lost"].as_array().ok_or_else(|| missing("agents_lost"))?.len();
-        let wall_s = s["wall_time_s"].as_f64().ok_or_else(|| missing("wall_time_s"))?;
+        let dir = RecordDir::new(out.join(&t.dir));
+        let path = dir.path("summary.json");
+        let s = dir.summary()?.ok_or_else(|| TrialError::Json { path: path.clone(), reason: "no such file".into() })?;
+        let wall_s = s.wall_time_s.ok_or_else(|| TrialError::Json { path, reason: "no `wall_time_s`".into() })?;
         wall += wall_s;
         listed.push(json!({
             "trial": t.trial, "dir": t.dir, "seed": t.seed,
-            "steps_completed": steps, "agents_lost": lost, "wall_time_s": wall_s,
+            "steps_completed": s.steps_completed, "agents_lost": s.agents_lost.len(), "wall_time_s": wall_s,
         }));
         summaries.push(s);
     }
     let mut per_estimator = Map::new();
     let mut table = Table::new(trials.len());
     for name in estimators {
-        let of = |key: &str| -> Vec<f64> {
-            summaries.iter().filter_map(|s| s["estimators"][name][key].as_f64()).collect()
-        };
+        let mine: Vec<&EstimatorSummary> = summaries.iter().filter_map(|s| s.estimators.get(name)).collect();
         let mut e = Map::new();
-        let counted = summaries.iter().filter(|s| s["estimators"].get(name).is_some()).count();
+        let counted = mine.len();
         e.insert("trials".into(), counted.into());
         let mut cells = Vec::with_capacity(FIGURES.len());
-        for (ours, theirs) in FIGURES {
-            let values = of(theirs);
+        for (ours, figure) in FIGURES {
+            let values: Vec<f64> = mine.iter().filter_map(|e| figure(e)).collect();
             cells.push(Cell::of(&values));
             e.insert(ours.into(), spread(&values));
         }
-        let peak =
-            summaries.iter().filter_map(|s| s["estimators"][name]["peak_cb_pairs"].as_u64()).max();
+        let peak = mine.iter().map(|e| u64::from(e.peak_cb_pairs)).max();
         e.insert("peak_cb_pairs".into(), json!(peak));
         table.row(name, counted, &cells, peak);
         per_estimator.insert(name.clone(), Value::Object(e));
