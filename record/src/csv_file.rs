@@ -14,8 +14,7 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::read::ReadError;
-use crate::{at, RecordError};
+use crate::error::{at, ReadError, RecordError};
 
 /// One CSV file being written, its rows of type `T`.
 pub(crate) struct CsvFile<T> {

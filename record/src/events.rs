@@ -8,8 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::read::ReadError;
-use crate::{at, RecordError};
+use crate::error::{at, ReadError, RecordError};
 
 /// `events.jsonl` being written.
 pub(crate) struct EventFile {

@@ -11,6 +11,7 @@
 
 pub mod aggregate;
 pub mod csv_file;
+pub mod error;
 pub mod estimates;
 pub mod events;
 pub mod figures;
@@ -37,26 +38,15 @@ use protocol::sensor::Reading;
 use protocol::{GridSpec, Pose, Vec2};
 
 use csv_file::CsvFile;
+use error::at;
 use events::EventFile;
 
+pub use error::{ReadError, RecordError};
 pub use estimates::{EstimateRow, HEADER as ESTIMATES_HEADER};
 pub use load::Loaded;
-pub use read::{ReadError, RecordDir};
+pub use read::RecordDir;
 pub use run_info::RunInfo;
 pub use summary::Summary;
-
-/// Why the record could not be written.
-#[derive(Debug, thiserror::Error)]
-#[error("{path}: {source}")]
-pub struct RecordError {
-    pub path: PathBuf,
-    #[source]
-    pub source: std::io::Error,
-}
-
-fn at(path: &Path) -> impl FnOnce(std::io::Error) -> RecordError + '_ {
-    move |source| RecordError { path: path.to_owned(), source }
-}
 
 /// The estimator name the centralised baseline is recorded under.
 pub const CF: &str = "cf";

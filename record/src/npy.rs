@@ -4,7 +4,8 @@
 use std::io::Write;
 use std::path::Path;
 
-use crate::read::ReadError;
+pub use crate::error::NpyError;
+use crate::error::ReadError;
 
 /// `a<agent>_t<target>_k<step>.npy`, a PDF's name in `pdf/<estimator>/`.
 pub fn file_name(agent: i64, target: u16, step: u32) -> String {
@@ -52,27 +53,6 @@ pub struct Array2 {
     pub ny: usize,
     pub nx: usize,
     pub data: Vec<f64>,
-}
-
-/// Why bytes are not the `.npy` of a 2-D float64 array.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum NpyError {
-    #[error("not a .npy file (no \\x93NUMPY magic)")]
-    Magic,
-    #[error("unknown .npy version {0}")]
-    Version(u8),
-    #[error("truncated or non-text header")]
-    Header,
-    #[error("not little-endian float64: {0}")]
-    Dtype(String),
-    #[error("not C order: {0}")]
-    Order(String),
-    #[error("bad shape: {0}")]
-    Shape(String),
-    #[error("{got} data bytes for shape ({ny}, {nx}), expected {}", ny * nx * 8)]
-    Length { got: usize, ny: usize, nx: usize },
-    #[error("shape ({ny}, {nx}), the grid is ({want_ny}, {want_nx})")]
-    NotTheGrid { ny: usize, nx: usize, want_ny: usize, want_nx: usize },
 }
 
 /// Reads `path`, which must hold a `(ny, nx)` float64 array.

@@ -8,54 +8,11 @@ use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
 
-use crate::npy::{self, Array2, NpyError};
+pub use crate::error::ReadError;
+use crate::error::io_at;
+use crate::npy::{self, Array2};
 use crate::{csv_file, estimates, events, measurements, obstacles, plan_paths, plans, robots, topology, truth};
 use crate::{RunInfo, Summary};
-
-/// Why a record could not be read.
-#[derive(Debug, thiserror::Error)]
-pub enum ReadError {
-    /// A file could not be opened or read.
-    #[error("reading {path}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// A JSON file (`run.json`, `summary.json`) is malformed or lacks a key
-    /// the record must have.
-    #[error("{path}: not the JSON the record should hold")]
-    Json {
-        path: PathBuf,
-        #[source]
-        source: serde_json::Error,
-    },
-    /// A line of `events.jsonl` is not JSON.
-    #[error("{path}:{line}: not a JSON object")]
-    JsonLine {
-        path: PathBuf,
-        line: usize,
-        #[source]
-        source: serde_json::Error,
-    },
-    /// A CSV row is short, lacks a column, or a field does not parse.
-    #[error("{path}:{line}: {message}")]
-    Csv { path: PathBuf, line: usize, message: String },
-    /// A PDF file is not a float64 C-order `.npy` of the grid's shape.
-    #[error("{path}: not the PDF the record should hold")]
-    Npy {
-        path: PathBuf,
-        #[source]
-        source: NpyError,
-    },
-    /// The folder holds neither `run.json` nor `trial-*/` records.
-    #[error("{0}: not a run record (no run.json) and no trial-*/ records in it")]
-    NotARecord(PathBuf),
-}
-
-fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> ReadError + '_ {
-    move |source| ReadError::Io { path: path.to_owned(), source }
-}
 
 /// The recorded PDFs of one (estimator, agent, step), one file per target.
 pub type PdfFiles = BTreeMap<u16, PathBuf>;
