@@ -22,9 +22,12 @@ pub struct TrialEntry {
     pub seed: u64,
 }
 
+/// One figure of `summary.json`'s per-estimator object.
+type Figure = fn(&EstimatorSummary) -> Option<f64>;
+
 /// The `summary.json` figures summed up: (key in `aggregate.json`, the
-/// figure of `summary.json`'s per-estimator object).
-const FIGURES: [(&str, fn(&EstimatorSummary) -> Option<f64>); 3] = [
+/// figure).
+const FIGURES: [(&str, Figure); 3] = [
     ("final_error", |e| e.final_mean_error),
     ("final_entropy", |e| e.final_mean_entropy),
     ("bytes_per_link_per_step", |e| Some(e.mean_bytes_per_link_per_step)),
