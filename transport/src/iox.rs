@@ -69,14 +69,6 @@ fn service_name(name: &str) -> Result<ServiceName, SetupError> {
     ServiceName::new(name).map_err(|e| service_error(name, e))
 }
 
-/// How many past samples a subscriber that connects late is handed. Agent
-/// buffers keep their last message, so a restarted agent hears its
-/// neighbours' latest buffers at once; commands and reports keep none (a
-/// restarted agent must never act on its predecessor's last tick).
-fn history(name: &str) -> usize {
-    usize::from(name.ends_with("/buffer"))
-}
-
 /// A byte-slice publish-subscribe service, sized for `n_agents`.
 /// `subscribers` is how many processes listen to it in normal operation.
 pub fn bytes_service(
@@ -93,7 +85,12 @@ pub fn bytes_service(
         .max_subscribers(subscribers + SPARE)
         .max_nodes(n_agents + 1 + SPARE)
         .subscriber_max_buffer_size(limits.subscriber_buffer as usize)
-        .history_size(history(name))
+        // No history: a late subscriber would get a publisher's last
+        // sample only if the publisher happened to look for new subscribers
+        // before its next send, which makes a restarted agent's first step
+        // depend on timing. It hears its neighbours from their next send on,
+        // like everyone, and never acts on its predecessor's last tick.
+        .history_size(0)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| service_error(name, e))
@@ -191,7 +188,14 @@ pub fn send_bytes(publisher: &BytesPublisher, bytes: &[u8]) -> Result<(), SendEr
 /// Takes every sample waiting on `subscriber`, copying each out of shared
 /// memory. Receive failures end the drain; the caller counts what it got.
 pub fn drain(subscriber: &BytesSubscriber, mut each: impl FnMut(Vec<u8>)) {
-    while let Ok(Some(sample)) = subscriber.receive() {
-        each(sample.payload().to_vec());
+    loop {
+        match subscriber.receive() {
+            Ok(Some(sample)) => each(sample.payload().to_vec()),
+            Ok(None) => break,
+            Err(e) => {
+                tracing::warn!("receive failed: {e:?}");
+                break;
+            }
+        }
     }
 }

@@ -12,7 +12,7 @@ use super::key::Key;
 use super::network::Team;
 use super::raw::RawAction;
 use super::MAX_STEPS;
-use crate::links::control;
+use crate::links::{control, LinkSet};
 use crate::scenario::ScheduledAction;
 
 const ACTIONS: [&str; 10] = [
@@ -32,12 +32,20 @@ const ACTIONS: [&str; 10] = [
 /// one step the undoing of earlier actions first (so that "link 1-2 down
 /// for 10" followed by a new link-down at the step it ends does not undo
 /// the new one), then the config's entries in file order.
-pub(crate) fn actions(key: &Key, raw: &[RawAction], team: &Team) -> Checked<Vec<ScheduledAction>> {
+/// `possible`: every link the topology can have (`None`: any pair), so that
+/// a link-down of a link that never exists is refused here, as live.
+pub(crate) fn actions(
+    key: &Key,
+    raw: &[RawAction],
+    team: &Team,
+    possible: Option<&LinkSet>,
+) -> Checked<Vec<ScheduledAction>> {
     // (step, 0 for an undoing / 1 for an entry, entry index) -> action.
     let mut timeline = BTreeMap::new();
     for (i, r) in raw.iter().enumerate() {
         let k = key.index(i);
         let Some((at, action, undo)) = entry(&k, r, team)? else { continue };
+        control::check_exists(&action, possible).map_err(|e| k.field("link").problem(e.to_string()))?;
         if let Some((end, undo)) = undo {
             timeline.insert((end, 0, i), undo);
         }

@@ -104,7 +104,8 @@ pub(crate) fn scenario(
         run_seed: run.seed,
     };
     let network = network(&top.field("network"), &raw.network, &team)?;
-    let actions = actions(&top.field("actions"), &raw.actions, &team)?;
+    let possible = network.topology.possible_links(team.n);
+    let actions = actions(&top.field("actions"), &raw.actions, &team, possible.as_ref())?;
     let pdf_steps =
         pdf_steps(&top.field("record"), raw.record.as_ref(), run.steps, over.steps.is_some())?;
     let supervision =

@@ -51,6 +51,27 @@ pub enum Refusal {
     /// A robot in two groups, or twice in one (`first == second`).
     #[error("robot {agent} is listed twice in the partition (groups {first} and {second})")]
     InTwoGroups { agent: AgentId, first: usize, second: usize },
+    /// A link the topology never has, in either direction.
+    #[error("the topology has no link between robots {a} and {b}")]
+    NoSuchLink { a: AgentId, b: AgentId },
+}
+
+/// Checks that the link `action` takes down (or sets a loss on) is one the
+/// topology can have: `possible` holds every link it can ever have (`None`:
+/// any pair, as under `random_geometric`). Forcing a link up needs no such
+/// link: adding one is what it is for.
+pub fn check_exists(action: &Action, possible: Option<&LinkSet>) -> Result<(), Refusal> {
+    let Some(possible) = possible else { return Ok(()) };
+    let pair = match action {
+        Action::LinkDown { a, b, oneway } | Action::Loss { link: Some((a, b)), oneway, .. } => Some((*a, *b, *oneway)),
+        _ => None,
+    };
+    match pair {
+        Some((a, b, oneway)) if !(possible.is_up(a, b) || (!oneway && possible.is_up(b, a))) => {
+            Err(Refusal::NoSuchLink { a, b })
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Checks that `action` makes sense for a team of `n` robots: every robot

@@ -64,6 +64,24 @@ impl Topology {
         )
     }
 
+    /// Every link this topology can ever have over `n` robots (for a
+    /// switching topology or a schedule, the union of its link sets);
+    /// `None` for `random_geometric`, where any pair may come into range.
+    pub fn possible_links(&self, n: usize) -> Option<LinkSet> {
+        match self {
+            Topology::RandomGeometric { .. } => None,
+            Topology::Switching(s) => Some(s.union(n)),
+            Topology::Schedule(s) => {
+                let mut all = LinkSet::new(n);
+                for &[a, b] in s.schedule.iter().flat_map(|e| &e.links) {
+                    all.add(a, b);
+                }
+                Some(all)
+            }
+            fixed => Some(fixed.links_at(1, &vec![Pose::default(); n])),
+        }
+    }
+
     /// The links up during `step`, for robots at `robots[i]` (robot `i`).
     /// Only `random_geometric` looks at the poses; the others use only how
     /// many robots there are (and switching and schedules the step).

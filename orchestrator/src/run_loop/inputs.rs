@@ -46,8 +46,12 @@ impl Clock<'_, '_> {
             ClockInput::Started { agent, pid } => {
                 self.roster.set(agent, Liveness::Starting);
                 self.record.event(self.step, "agent_start", json!({ "agent": agent, "pid": pid, "restart": true }))?;
+                if self.roster.ready_early(agent) {
+                    self.mark_ready(agent)?;
+                }
             }
             ClockInput::StartFailed { agent, reason } => {
+                self.roster.set_restarting(agent, false);
                 self.record.event(self.step, "agent_start_failed", json!({ "agent": agent, "reason": reason }))?;
             }
             ClockInput::Stop => {
@@ -57,6 +61,7 @@ impl Clock<'_, '_> {
             exited @ ClockInput::Exited { .. } => {
                 let ClockInput::Exited { agent, code, .. } = exited else { return Ok(()) };
                 self.roster.set(agent, Liveness::Gone);
+                self.roster.set_restarting(agent, false);
                 record_lifecycle(&mut self.record, &mut self.observers, self.step, false, exited)?;
                 self.after_exit(agent, code)?;
             }

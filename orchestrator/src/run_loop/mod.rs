@@ -67,6 +67,8 @@ struct Pacer {
 /// Actions waiting for their step.
 struct Pending {
     scheduled: VecDeque<ScheduledAction>,
+    /// Kills and restarts, in the order they were accepted.
+    process: Vec<control::ProcessAction>,
     /// Live commands accepted during a step, recorded when they take effect.
     taking_effect: Vec<serde_json::Value>,
 }
@@ -101,6 +103,9 @@ pub struct Clock<'a, 'o> {
     links: LinkControl,
     /// The links of the step in progress (for `status`).
     current: LinkSet,
+    /// Every link the topology can have (`None`: any pair), so that a
+    /// link-down of a link that never exists is refused.
+    possible: Option<LinkSet>,
     pending: Pending,
     stop: bool,
     step: Step,
@@ -155,7 +160,12 @@ impl<'a, 'o> Clock<'a, 'o> {
             pacer: Pacer { period, started: Instant::now(), paused: false },
             links: LinkControl::new(n, scenario.seed),
             current: LinkSet::new(n),
-            pending: Pending { scheduled: scenario.actions.iter().cloned().collect(), taking_effect: Vec::new() },
+            pending: Pending {
+                scheduled: scenario.actions.iter().cloned().collect(),
+                process: Vec::new(),
+                taking_effect: Vec::new(),
+            },
+            possible: scenario.network.topology.possible_links(n),
             stop: false,
             step: 0,
         })
@@ -190,12 +200,14 @@ impl<'a, 'o> Clock<'a, 'o> {
     fn take_reports(&mut self, deadline: Instant, into: &mut BTreeMap<AgentId, Report>) -> Result<(), ClockError> {
         for (owner, bytes) in self.bus.reports(deadline) {
             match self.decode_upward(owner, &bytes) {
-                Some(Upward::Ready { .. }) => {
-                    if self.roster.get(owner) == Some(Liveness::Starting) {
-                        self.roster.set(owner, Liveness::Live);
-                        self.record.event(self.step, "agent_ready", json!({ "agent": owner }))?;
-                    }
-                }
+                Some(Upward::Ready { .. }) => match self.roster.get(owner) {
+                    Some(Liveness::Starting) => self.mark_ready(owner)?,
+                    // A restarted process can say it is ready before the
+                    // supervisor's word that it started is read: it counts
+                    // once that word is in, so the record's order is fixed.
+                    Some(Liveness::Gone) if self.roster.is_restarting(owner) => self.roster.set_ready_early(owner, true),
+                    _ => {}
+                },
                 Some(Upward::Report(r)) if r.header.step == self.step && self.step > 0 => {
                     self.roster.reported(owner, r.header.step);
                     into.insert(owner, r);
@@ -208,6 +220,14 @@ impl<'a, 'o> Clock<'a, 'o> {
                 }
             }
         }
+        Ok(())
+    }
+
+    fn mark_ready(&mut self, agent: AgentId) -> Result<(), ClockError> {
+        self.roster.set(agent, Liveness::Live);
+        self.roster.set_restarting(agent, false);
+        self.roster.set_ready_early(agent, false);
+        self.record.event(self.step, "agent_ready", json!({ "agent": agent }))?;
         Ok(())
     }
 

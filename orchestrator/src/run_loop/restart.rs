@@ -21,6 +21,7 @@ impl Clock<'_, '_> {
             m.kinematics.start = self.world.robot_pose(usize::from(agent), spec.first_step);
         }
         spec.previous_last_step = self.roster.last_reported(agent);
+        self.roster.set_restarting(agent, true);
         let _ = self.supervisor.send(SupervisorRequest::Restart { agent, spec: encode(&spec) });
     }
 

@@ -23,6 +23,11 @@ pub struct Roster {
     kill_requested: Vec<bool>,
     /// Restarts the policy decided on, asked for before the next step.
     pub pending_restarts: Vec<AgentId>,
+    /// Robots whose new process was asked for and is not ready yet.
+    restarting: Vec<bool>,
+    /// Restarted robots whose `Ready` came before the supervisor said the
+    /// process started.
+    ready_early: Vec<bool>,
 }
 
 pub fn id(i: usize) -> AgentId {
@@ -37,6 +42,8 @@ impl Roster {
             restarts: vec![0; n],
             kill_requested: vec![false; n],
             pending_restarts: Vec::new(),
+            restarting: vec![false; n],
+            ready_early: vec![false; n],
         }
     }
 
@@ -74,6 +81,35 @@ impl Roster {
             self.state[i] = Liveness::Gone;
         }
         stuck
+    }
+
+    /// A new process was asked for (`true`), or it is ready, failed to
+    /// start or died (`false`).
+    pub fn set_restarting(&mut self, agent: AgentId, restarting: bool) {
+        if let Some(r) = self.restarting.get_mut(usize::from(agent)) {
+            *r = restarting;
+        }
+        if !restarting {
+            self.set_ready_early(agent, false);
+        }
+    }
+
+    pub fn is_restarting(&self, agent: AgentId) -> bool {
+        self.restarting.get(usize::from(agent)).copied().unwrap_or(false)
+    }
+
+    pub fn set_ready_early(&mut self, agent: AgentId, early: bool) {
+        if let Some(r) = self.ready_early.get_mut(usize::from(agent)) {
+            *r = early;
+        }
+    }
+
+    pub fn ready_early(&self, agent: AgentId) -> bool {
+        self.ready_early.get(usize::from(agent)).copied().unwrap_or(false)
+    }
+
+    pub fn any_restarting(&self) -> bool {
+        self.restarting.contains(&true)
     }
 
     pub fn reported(&mut self, agent: AgentId, step: Step) {

@@ -19,7 +19,7 @@ use crate::world::WorldState;
 impl Clock<'_, '_> {
     /// Applies what takes effect at `k` and computes the links of step `k`.
     pub(super) fn begin_step(&mut self, k: Step) -> Result<LinkSet, ClockError> {
-        self.apply_scheduled(k)?;
+        self.apply_due(k)?;
         for event in std::mem::take(&mut self.pending.taking_effect) {
             self.record.event(k, "control", event)?;
         }
