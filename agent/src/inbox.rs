@@ -144,6 +144,7 @@ mod tests {
             links_in_now: vec![],
             want_pdf: false,
             obstacles: vec![],
+            gone: vec![],
         }
     }
 

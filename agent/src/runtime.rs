@@ -8,7 +8,7 @@ use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
 use protocol::model::EstimatorKind;
 use protocol::orchestrator_to_agent::{AgentSpec, Command, Tick};
 use protocol::validate::{check_command, Context};
-use protocol::{decode, encode, Header};
+use protocol::{decode, encode, AgentId, Header, Step};
 use rand::rngs::StdRng;
 use tracing::{debug, info, info_span, warn};
 
@@ -127,7 +127,9 @@ impl Agent {
         // Fuse: every estimator's step, then the rounds of those that have them.
         let mut received_bytes = Vec::with_capacity(self.estimators.len());
         let mut diverged = Vec::with_capacity(self.estimators.len());
+        let gone: Vec<(AgentId, Step)> = tick.gone.iter().map(|g| (g.agent, g.last_step)).collect();
         for est in &mut self.estimators {
+            est.set_gone(&gone);
             let received = of_kind(&sorted.accepted, est.kind());
             received_bytes.push(received.iter().map(|p| protocol::codec::encoded_len(*p)).sum::<usize>());
             diverged.push(est.step(k, &own, &received)?);

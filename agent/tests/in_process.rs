@@ -51,6 +51,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         links_in_now: neighbours(i),
         want_pdf: false,
         obstacles: vec![],
+        gone: vec![],
     }))
 }
 

@@ -4,7 +4,7 @@
 
 use protocol::agent_to_agent::{Pair, Payload};
 use protocol::model::EstimatorKind;
-use protocol::{Step, TargetId};
+use protocol::{AgentId, Step, TargetId};
 
 use crate::dbf::StepError;
 use crate::filter::pdf::Pdf;
@@ -36,6 +36,10 @@ pub trait Estimator {
     fn lost_pairs(&self) -> u64 {
         0
     }
+    /// Robots with no process at the coming step, each with the last step
+    /// it reported (the orchestrator knows): an estimator that waits for
+    /// every robot's pairs stops waiting for theirs.
+    fn set_gone(&mut self, _gone: &[(AgentId, Step)]) {}
     /// Rounds of exchange after `step`, within the same step.
     fn rounds(&self) -> u32 {
         0

@@ -5,7 +5,7 @@ use protocol::agent_to_agent::{Pair, Payload, TrackRow};
 use protocol::model::EstimatorKind;
 use protocol::orchestrator_to_agent::AgentSpec;
 use protocol::planning::Prior;
-use protocol::{Step, TargetId};
+use protocol::{AgentId, Step, TargetId};
 
 use crate::consensus::{Cbdf, CbdfError};
 use crate::dbf::{BuildError, FifoDbf, Incoming, LifoDbf, StepError};
@@ -143,6 +143,10 @@ struct Fifo<F: BayesFilter> {
 impl<F: BayesFilter> Estimator for Fifo<F> {
     fn kind(&self) -> EstimatorKind {
         self.kind
+    }
+
+    fn set_gone(&mut self, gone: &[(AgentId, Step)]) {
+        self.dbf.set_gone(gone);
     }
 
     /// Payloads without a track list (LIFO ones) are skipped; the runtime

@@ -100,6 +100,17 @@ pub struct Tick {
     /// Where every obstacle is at this step, indexed like
     /// `Mission::obstacles` (empty for a scenario without obstacles).
     pub obstacles: Vec<Vec2>,
+    /// Robots whose process is gone at this step, by id, each with the
+    /// last step it reported: they make no pairs now, so a FIFO filter
+    /// stops waiting for theirs (a restarted robot leaves this list).
+    pub gone: Vec<Gone>,
+}
+
+/// A robot with no process, and the last step it reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Gone {
+    pub agent: AgentId,
+    pub last_step: Step,
 }
 
 impl crate::Message for Command {}

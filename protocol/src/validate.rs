@@ -150,10 +150,13 @@ pub fn check_tick(t: &Tick, ctx: &Context) -> Result<(), Invalid> {
     finite("truth", t.truth.iter().all(|v| v.is_finite()))?;
     at_most("obstacles", t.obstacles.len(), MAX_OBSTACLES)?;
     finite("obstacles", t.obstacles.iter().all(|v| v.is_finite()))?;
-    for &a in t.links_in.iter().chain(&t.links_out) {
+    for &a in t.links_in.iter().chain(&t.links_out).chain(t.gone.iter().map(|g| &g.agent)) {
         if usize::from(a) >= ctx.n_agents {
             return Err(Invalid::AgentOutOfRange(a));
         }
+    }
+    if let Some(g) = t.gone.iter().find(|g| g.last_step >= t.header.step) {
+        return Err(Invalid::StepOutOfRange(g.last_step));
     }
     Ok(())
 }

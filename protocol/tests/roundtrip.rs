@@ -5,7 +5,7 @@ use proptest::prelude::*;
 use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading, TrackRow};
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
 use protocol::model::EstimatorKind;
-use protocol::orchestrator_to_agent::{Command, Tick};
+use protocol::orchestrator_to_agent::{Command, Gone, Tick};
 use protocol::planning::{KalmanState, PlanReport};
 use protocol::sensor::Reading;
 use protocol::control::{ControlReply, ControlRequest};
@@ -141,8 +141,10 @@ proptest! {
     #[test]
     fn commands_round_trip(h in header(), p in pose(), truth in prop::collection::vec(vec2(), 0..4),
                            links in prop::collection::vec(any::<u16>(), 0..8), want_pdf in any::<bool>(),
-                           obstacles in prop::collection::vec(vec2(), 0..4)) {
-        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles });
+                           obstacles in prop::collection::vec(vec2(), 0..4),
+                           gone in prop::collection::vec((any::<u16>(), any::<u32>()), 0..4)) {
+        let gone = gone.into_iter().map(|(agent, last_step)| Gone { agent, last_step }).collect();
+        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles, gone });
         prop_assert_eq!(decode::<Command>(&encode(&c)), Ok(c));
     }
 

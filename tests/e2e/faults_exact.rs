@@ -102,6 +102,13 @@ fn scheduled_kills_and_restarts_are_exact_and_deterministic() {
             assert_eq!(kill_of(2), Some(15.into()));
             assert_eq!(kill_of(4), Some(45.into()));
             assert!(events.iter().any(|e| e["event"] == "agent_exit" && e["agent"] == 4 && e["step"] == 45 && e["signal"] == 9));
+            // Robot 4 is gone for good from step 45: told so in the tick,
+            // FIFO stops waiting for its pairs, so the stored PDFs keep up
+            // and the buffers stay trimmed (they froze at 44 before).
+            for r in estimates(out).iter().filter(|r| r.step == STEPS) {
+                assert!(r.stored_lag <= 3, "seed {seed}: agent {} stored PDF {} steps behind", r.agent, r.stored_lag);
+                assert!(r.cb_pairs <= 6 * 4, "seed {seed}: agent {} holds {} pairs", r.agent, r.cb_pairs);
+            }
         }
         for file in ["estimates.csv", "measurements.csv", "topology.csv", "truth.csv"] {
             assert!(bytes(&a, file) == bytes(&b, file), "seed {seed}: {file} differs between two runs");

@@ -67,6 +67,9 @@ pub struct FifoDbf<F: BayesFilter = GridFilter> {
     last_step: Step,
     losses: FifoLosses,
     rejected_readings: u64,
+    /// Robots with no process, each with the last step it reported
+    /// ([`FifoDbf::set_gone`]).
+    gone: Vec<(AgentId, Step)>,
 }
 
 impl FifoDbf {
@@ -154,6 +157,7 @@ impl<F: BayesFilter> FifoDbf<F> {
             last_step: 0,
             losses: FifoLosses::default(),
             rejected_readings: 0,
+            gone: Vec::new(),
         })
     }
 
@@ -186,9 +190,18 @@ impl<F: BayesFilter> FifoDbf<F> {
             return Err(BuildError::AlreadyRunning(self.last_step));
         }
         let (from, to) = ((*times.start()).max(1), (*times.end()).min(self.first_step - 1));
-        let empty = |step| Pair { agent: self.own, step, pose: Pose::default(), readings: vec![] };
-        let pairs: Vec<Pair> = (from..=to).map(empty).collect();
+        let pairs: Vec<Pair> = (from..=to).map(|t| empty_pair(self.own, t)).collect();
         Ok(self.buffer.merge(&pairs).map_or(0, |new| new.len()))
+    }
+
+    /// Robots whose process is gone, each with the last step it reported,
+    /// as the orchestrator says at the coming step. They make no pairs, so
+    /// the step files an empty pair for each of them at every later time
+    /// (as a restarted robot does for its own downtime, so that both give
+    /// the same pair), and their track-list rows no longer hold trimming
+    /// back. A robot that comes back leaves the list and files its own.
+    pub fn set_gone(&mut self, gone: &[(AgentId, Step)]) {
+        self.gone = gone.iter().copied().filter(|&(j, _)| j != self.own && usize::from(j) < self.sensors.len()).collect();
     }
 
     /// How many of the latest times keep their PDFs between steps, so that
@@ -264,6 +277,13 @@ impl<F: BayesFilter> FifoDbf<F> {
             }
         }
         self.last_step = k;
+        for (j, last) in self.gone.clone() {
+            let from = last.max(self.stored_time) + 1;
+            let silent: Vec<Pair> = (from..=k).filter(|&t| !self.buffer.has(j, t)).map(|t| empty_pair(j, t)).collect();
+            if let Ok(new) = self.buffer.merge(&silent) {
+                dirty = new.into_iter().fold(dirty, Step::min);
+            }
+        }
         let mut told_fused = 0;
         for cb in received {
             if !self.plausible(cb, k) {
@@ -304,8 +324,9 @@ impl<F: BayesFilter> FifoDbf<F> {
         }
         self.track_list.set_own(self.stored_time, &self.buffer);
         if self.options.trimming {
+            let gone: Vec<AgentId> = self.gone.iter().map(|&(j, _)| j).collect();
             outcome.trimmed =
-                self.buffer.remove_through(self.track_list.trim_bound(self.stored_time));
+                self.buffer.remove_through(self.track_list.trim_bound_without(self.stored_time, &gone));
         }
         Ok(outcome)
     }
@@ -453,6 +474,12 @@ impl<F: BayesFilter> FifoDbf<F> {
     pub fn rejected_readings(&self) -> u64 {
         self.rejected_readings
     }
+}
+
+/// The pair of a robot that made no measurement at `step` (it had no
+/// process): the same bytes whoever files it.
+fn empty_pair(agent: AgentId, step: Step) -> Pair {
+    Pair { agent, step, pose: Pose::default(), readings: vec![] }
 }
 
 #[cfg(test)]

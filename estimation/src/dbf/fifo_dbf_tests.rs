@@ -286,3 +286,42 @@ fn a_filled_gap_lets_the_swarm_pass_the_downtime() {
     assert_eq!(other.lost_pairs(), 0);
     assert!(back.fill_own_gap(1..=2).is_err(), "only before the first step");
 }
+
+/// Three robots on a line 0 - 1 - 2; robot 2 dies after step 4 and never
+/// comes back. Told so, robots 0 and 1 keep advancing their stored PDFs
+/// and trimming their buffers; not told, they stop at time 5 and their
+/// buffers grow with every step.
+#[test]
+fn a_robot_gone_for_good_stops_holding_the_others_back() {
+    let n = 3;
+    let options = FifoOptions::default();
+    let run = |tell: bool| {
+        let mut f: Vec<FifoDbf> = (0..n).map(|i| filter(i as AgentId, n, vec![TargetModel::STATIC], options, 1)).collect();
+        let mut sent: Vec<(Vec<Pair>, Vec<TrackRow>)> = f.iter().map(|x| x.outgoing()).collect();
+        let mut peak = 0;
+        for k in 1..=40 {
+            let alive = if k <= 4 { n } else { 2 };
+            // Its last message, sent at the end of step 4, still arrives.
+            let heard = if k <= 5 { n } else { 2 };
+            let gone: Vec<(AgentId, Step)> = if tell && k > 4 { vec![(2, 4)] } else { vec![] };
+            let mut next = sent.clone();
+            for i in 0..alive {
+                let neighbours: Vec<usize> = [i.wrapping_sub(1), i + 1].into_iter().filter(|&j| j < heard).collect();
+                let inc: Vec<Incoming<'_>> =
+                    if k == 1 { vec![] } else { neighbours.iter().map(|&j| Incoming { pairs: &sent[j].0, track_list: &sent[j].1 }).collect() };
+                f[i].set_gone(&gone);
+                f[i].step(k, pair(i as AgentId, k, &[]), &inc).expect("runs");
+                next[i] = f[i].outgoing();
+                peak = peak.max(f[i].buffer().len());
+            }
+            sent = next;
+        }
+        (f[0].stored_time(), f[1].stored_time(), f[0].buffer().len(), peak)
+    };
+    let (s0, s1, len, peak) = run(true);
+    assert!(s0 >= 38 && s1 >= 38, "told: stored times {s0} and {s1} of 40");
+    assert!(len <= 12 && peak <= 16, "told: buffer {len} pairs at the end, {peak} at most");
+    let (s0, s1, len, _) = run(false);
+    assert!(s0 <= 4 && s1 <= 4, "not told: stuck at the death, {s0} {s1}");
+    assert!(len >= 2 * 36, "not told: the buffer keeps every pair since, {len}");
+}

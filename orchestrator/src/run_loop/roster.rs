@@ -1,6 +1,7 @@
 //! Who is in the run: each robot's process state, and what the restart
 //! policy and `swarm ctl` have asked for it.
 
+use protocol::orchestrator_to_agent::Gone;
 use protocol::{AgentId, Step};
 
 /// A robot's process, as the loop knows it.
@@ -120,6 +121,15 @@ impl Roster {
 
     pub fn last_reported(&self, agent: AgentId) -> Step {
         self.last_reported.get(usize::from(agent)).copied().unwrap_or(0)
+    }
+
+    /// The robots with no process (and none being started for them), each
+    /// with the last step it reported: the tick's `gone`.
+    pub fn gone(&self) -> Vec<Gone> {
+        (0..self.state.len())
+            .filter(|&i| self.state[i] == Liveness::Gone && !self.restarting[i])
+            .map(|i| Gone { agent: id(i), last_step: self.last_reported[i] })
+            .collect()
     }
 
     pub fn request_kill(&mut self, agent: AgentId) {
