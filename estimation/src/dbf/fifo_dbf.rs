@@ -198,8 +198,10 @@ impl<F: BayesFilter> FifoDbf<F> {
     /// as the orchestrator says at the coming step. They make no pairs, so
     /// the step files an empty pair for each of them at every later time
     /// (as a restarted robot does for its own downtime, so that both give
-    /// the same pair), and their track-list rows no longer hold trimming
-    /// back. A robot that comes back leaves the list and files its own.
+    /// the same pair), and their track-list rows follow the own row
+    /// ([`TrackList::vouch_for`]), so they no longer hold trimming back. A
+    /// robot that comes back leaves the list, files its own pairs and skips
+    /// to what its rows say.
     pub fn set_gone(&mut self, gone: &[(AgentId, Step)]) {
         self.gone = gone.iter().copied().filter(|&(j, _)| j != self.own && usize::from(j) < self.sensors.len()).collect();
     }
@@ -323,10 +325,12 @@ impl<F: BayesFilter> FifoDbf<F> {
             outcome.windowed = self.buffer.remove_through(k.saturating_sub(w));
         }
         self.track_list.set_own(self.stored_time, &self.buffer);
+        for &(j, _) in &self.gone {
+            self.track_list.vouch_for(j);
+        }
         if self.options.trimming {
-            let gone: Vec<AgentId> = self.gone.iter().map(|&(j, _)| j).collect();
             outcome.trimmed =
-                self.buffer.remove_through(self.track_list.trim_bound_without(self.stored_time, &gone));
+                self.buffer.remove_through(self.track_list.trim_bound(self.stored_time));
         }
         Ok(outcome)
     }

@@ -113,18 +113,23 @@ impl TrackList {
     /// own row is at `stored_time + 1` and never full, so this is only a
     /// guard). 0 means nothing may go.
     pub fn trim_bound(&self, stored_time: Step) -> Step {
-        self.trim_bound_without(stored_time, &[])
-    }
-
-    /// [`trim_bound`](Self::trim_bound) over the rows of every robot but
-    /// `gone`: a robot with no process needs no pair, so its row, which no
-    /// longer moves, must not hold the others' buffers back.
-    pub fn trim_bound_without(&self, stored_time: Step, gone: &[AgentId]) -> Step {
-        let rows = || self.rows.iter().enumerate().filter(|(j, _)| !gone.iter().any(|g| usize::from(*g) == *j)).map(|(_, r)| r);
-        let t_min = rows().map(|r| r.time).min().unwrap_or(1);
-        let all_full = rows().filter(|r| r.time == t_min).all(|r| (0..self.n).all(|l| r.has(l)));
+        let t_min = self.t_min();
+        let all_full =
+            self.rows.iter().filter(|r| r.time == t_min).all(|r| (0..self.n).all(|l| r.has(l)));
         let bound = if all_full { t_min } else { t_min.saturating_sub(1) };
         bound.min(stored_time)
+    }
+
+    /// Speaks for `robot`, which has no process: its row becomes this
+    /// robot's own. It needs no pair, so its row, which would otherwise
+    /// never move again, must not hold trimming back; and should it come
+    /// back, the row tells it to skip what the others have let go (a
+    /// restarted FIFO skips to what it is told it had fused).
+    pub fn vouch_for(&mut self, robot: AgentId) {
+        let j = usize::from(robot);
+        if j != self.own && j < self.rows.len() {
+            self.rows[j] = self.rows[self.own].clone();
+        }
     }
 }
 
