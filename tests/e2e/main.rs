@@ -17,6 +17,7 @@ mod lifo_product;
 mod planning;
 mod likelihood;
 mod record;
+mod record_folder;
 mod restart;
 mod report;
 mod scale;
