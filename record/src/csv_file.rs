@@ -7,7 +7,7 @@
 //! writer's bytes are exactly the fields joined by commas.
 
 use std::fs::File;
-use std::io::Write;
+use std::io::{Seek, SeekFrom, Write};
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
@@ -20,6 +20,9 @@ use crate::error::{at, ReadError, RecordError};
 pub(crate) struct CsvFile<T> {
     path: PathBuf,
     file: File,
+    /// Bytes on disk: a failed write (a full disk) is cut back to here, so
+    /// the file never ends in a torn row.
+    written: u64,
     pending: csv::Writer<Vec<u8>>,
     row: PhantomData<fn(&T)>,
 }
@@ -39,8 +42,9 @@ impl<T: Serialize> CsvFile<T> {
     pub(crate) fn create(dir: &Path, name: &str, header: &str) -> Result<Self, RecordError> {
         let path = dir.join(name);
         let mut file = File::create(&path).map_err(at(&path))?;
-        file.write_all(format!("{header}\n").as_bytes()).map_err(at(&path))?;
-        Ok(Self { path, file, pending: writer(), row: PhantomData })
+        let head = format!("{header}\n");
+        file.write_all(head.as_bytes()).map_err(at(&path))?;
+        Ok(Self { path, file, written: head.len() as u64, pending: writer(), row: PhantomData })
     }
 
     /// Adds a row to the step being collected.
@@ -56,7 +60,14 @@ impl<T: Serialize> CsvFile<T> {
         if bytes.is_empty() {
             return Ok(());
         }
-        self.file.write_all(&bytes).map_err(at(&self.path))
+        if let Err(e) = self.file.write_all(&bytes) {
+            // Shrinking needs no space; if even that fails the reader still
+            // drops a last line without its newline.
+            let _ = self.file.set_len(self.written).and_then(|()| self.file.seek(SeekFrom::Start(self.written)));
+            return Err(RecordError { path: self.path.clone(), source: e });
+        }
+        self.written += bytes.len() as u64;
+        Ok(())
     }
 }
 

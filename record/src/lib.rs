@@ -87,8 +87,12 @@ impl Record {
         let text = serde_json::to_string_pretty(value).unwrap_or_default();
         // Write then rename, so a reader never sees half a file.
         let tmp = self.dir.join(format!(".{name}.tmp"));
-        fs::write(&tmp, text + "\n").map_err(at(&tmp))?;
-        fs::rename(&tmp, &path).map_err(at(&path))
+        let written = fs::write(&tmp, text + "\n").map_err(at(&tmp)).and_then(|()| fs::rename(&tmp, &path).map_err(at(&path)));
+        if written.is_err() {
+            // A full disk must not leave a half-written temp file behind.
+            let _ = fs::remove_file(&tmp);
+        }
+        written
     }
 
     pub fn truth(&mut self, step: u32, target: usize, p: Vec2) -> Result<(), RecordError> {
