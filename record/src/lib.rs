@@ -138,11 +138,18 @@ impl Record {
         let path = dir.join(&name);
         // Written aside and renamed, so a crash never leaves half an array.
         let tmp = dir.join(format!(".{name}.tmp"));
-        let mut out = BufWriter::new(File::create(&tmp).map_err(at(&tmp))?);
-        npy::write(&mut out, grid.ny as usize, grid.nx as usize, mass).map_err(at(&tmp))?;
-        out.flush().map_err(at(&tmp))?;
-        drop(out);
-        fs::rename(&tmp, &path).map_err(at(&path))
+        let write = || -> Result<(), RecordError> {
+            let mut out = BufWriter::new(File::create(&tmp).map_err(at(&tmp))?);
+            npy::write(&mut out, grid.ny as usize, grid.nx as usize, mass).map_err(at(&tmp))?;
+            out.flush().map_err(at(&tmp))?;
+            drop(out);
+            fs::rename(&tmp, &path).map_err(at(&path))
+        };
+        let written = write();
+        if written.is_err() {
+            let _ = fs::remove_file(&tmp);
+        }
+        written
     }
 
     /// Ends a step: everything written so far reaches the files.
