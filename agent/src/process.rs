@@ -18,6 +18,9 @@ pub fn init_tracing() {
     let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
 }
 
+/// The environment variable in which `swarm` passes its own pid.
+pub const ORCHESTRATOR_PID_VAR: &str = "SWARM_ORCHESTRATOR_PID";
+
 /// Exit codes: 0 after a shutdown or a termination signal, 3 when the
 /// orchestrator disappeared, 1 on any error (printed to stderr).
 pub fn main() -> ExitCode {
@@ -28,6 +31,12 @@ pub fn main() -> ExitCode {
 /// the hook for test programs that run the normal agent but misbehave on
 /// the wire (`swarm-saboteur`). The normal agent passes the ports through.
 pub fn main_with<T: Transport>(wrap: impl FnOnce(&AgentSpec, IoxPorts) -> T) -> ExitCode {
+    // Before anything else: an agent whose orchestrator died while it was
+    // being started would otherwise open its ports and wait for ever.
+    if let Err(gone) = tie_to_parent() {
+        eprintln!("agent: {gone}; exiting");
+        return ExitCode::from(3);
+    }
     init_tracing();
     match run(wrap) {
         Ok(Exit::Shutdown | Exit::Terminated) => ExitCode::SUCCESS,
@@ -36,6 +45,45 @@ pub fn main_with<T: Transport>(wrap: impl FnOnce(&AgentSpec, IoxPorts) -> T) -> 
             eprintln!("agent: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The orchestrator died before this agent got going.
+#[derive(Debug, thiserror::Error)]
+#[error("orchestrator {orchestrator} is gone (the parent is now {parent})")]
+struct OrchestratorGone {
+    orchestrator: u32,
+    parent: u32,
+}
+
+/// Asks for SIGKILL when the parent dies (`swarm` asks for it as well,
+/// between fork and exec, but the child of a wrapper program does not
+/// inherit it),
+/// then checks that the orchestrator named in [`ORCHESTRATOR_PID_VAR`]
+/// still lives: had it died before the request, the signal never comes.
+/// Without the variable (started by hand or a test) nothing is checked.
+fn tie_to_parent() -> Result<(), OrchestratorGone> {
+    // SAFETY: prctl with PR_SET_PDEATHSIG takes a signal number and
+    // touches no memory of ours. A failure leaves the check below.
+    let _ = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) };
+    let parent = std::os::unix::process::parent_id();
+    let Some(orchestrator) = std::env::var(ORCHESTRATOR_PID_VAR).ok().and_then(|v| v.parse::<u32>().ok()) else {
+        return Ok(());
+    };
+    // A different parent is a wrapper program (fine while the orchestrator
+    // lives) or, once the orchestrator died, whoever adopted us.
+    if parent == orchestrator || alive(orchestrator) {
+        return Ok(());
+    }
+    Err(OrchestratorGone { orchestrator, parent })
+}
+
+/// Whether process `pid` runs (a zombie does not: it has died and only
+/// waits for its parent to read its status).
+fn alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => stat.rsplit_once(") ").is_some_and(|(_, rest)| !rest.starts_with(['Z', 'X'])),
+        Err(_) => false,
     }
 }
 

@@ -2,6 +2,7 @@
 //! spec on stdin and a log file for stderr; a task per child reports its
 //! exit to the clock, whenever and however it happens.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::mpsc::Sender;
@@ -108,9 +109,41 @@ struct Child {
     watch: JoinHandle<()>,
 }
 
+/// The environment variable that tells an agent its orchestrator's pid
+/// (`agent::process::ORCHESTRATOR_PID_VAR`; `swarm` does not link the
+/// agent, so the name is written twice).
+pub const ORCHESTRATOR_PID_VAR: &str = "SWARM_ORCHESTRATOR_PID";
+
 #[derive(Default)]
 pub struct Supervisor {
     children: Vec<Child>,
+    /// Per robot, how many of its processes were killed on request
+    /// (`swarm ctl kill`, a scheduled kill) while they ran.
+    kills_requested: BTreeMap<AgentId, usize>,
+}
+
+/// Makes the child die with this process: SIGKILL when the thread that
+/// forks it ends. That thread is the one driving `Runtime::block_on` (the
+/// main thread: every spawn is awaited in `run`, never in a spawned task
+/// or a blocking-pool thread, which tokio may end at any time). If the
+/// orchestrator died before the request, the child's parent is already
+/// someone else and the spawn fails instead.
+fn die_with_orchestrator(cmd: &mut Command) {
+    let orchestrator = std::process::id();
+    cmd.env(ORCHESTRATOR_PID_VAR, orchestrator.to_string());
+    // SAFETY: runs in the forked child before exec; prctl and getppid are
+    // async-signal-safe system calls, and nothing is allocated.
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if u32::try_from(libc::getppid()).ok() != Some(orchestrator) {
+                return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
+            }
+            Ok(())
+        });
+    }
 }
 
 impl Supervisor {
@@ -133,6 +166,7 @@ impl Supervisor {
             .stdout(Stdio::null())
             .stderr(log)
             .kill_on_drop(true);
+        die_with_orchestrator(&mut cmd);
         let mut child = cmd.spawn().map_err(|source| SpawnError::Start {
             agent,
             program: program.path.display().to_string(),
@@ -173,13 +207,21 @@ impl Supervisor {
         self.children.iter().map(|c| c.pid).collect()
     }
 
-    /// SIGKILLs agent `agent`'s current process; its watch reports the exit.
+    /// SIGKILLs agent `agent`'s current process on request; its watch
+    /// reports the exit.
     pub fn kill(&mut self, agent: AgentId) {
         for child in self.children.iter_mut().filter(|c| c.agent == agent) {
-            if let Some(kill) = child.kill.take() {
-                let _ = kill.send(());
+            // Delivered only while the watch waits: a process that already
+            // ended was not killed by this request.
+            if child.kill.take().is_some_and(|kill| kill.send(()).is_ok()) {
+                *self.kills_requested.entry(agent).or_default() += 1;
             }
         }
+    }
+
+    /// Per robot, how many processes were killed on request.
+    pub fn kills_requested(&self) -> &BTreeMap<AgentId, usize> {
+        &self.kills_requested
     }
 
     /// Gives every child `grace` to exit by itself, then kills the rest, and
