@@ -8,22 +8,26 @@ mod cli;
 
 use cli::{Cli, Command};
 
+/// Exit status: 0 success, 1 an error (printed), 2 a usage error (clap);
+/// `swarm run` also 3 (stopped early) and 4 (an agent lost without being
+/// asked), see `orchestrator::run::Ending` and README, "Exit status".
 fn main() -> ExitCode {
+    let success = |()| ExitCode::SUCCESS;
     let result = match Cli::parse().command {
         Command::Run(args) => {
             init_tracing();
             cli::run::main(&args)
         }
-        Command::Check(args) => cli::check::main(&args),
-        Command::Ctl(args) => cli::ctl::main(&args),
-        Command::Report(args) => cli::report::main(&args),
+        Command::Check(args) => cli::check::main(&args).map(success),
+        Command::Ctl(args) => cli::ctl::main(&args).map(success),
+        Command::Report(args) => cli::report::main(&args).map(success),
         Command::Clean(args) => {
             init_tracing();
-            cli::clean::main(&args)
+            cli::clean::main(&args).map(success)
         }
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("swarm: {e:#}");
             ExitCode::FAILURE

@@ -1,5 +1,6 @@
 //! One run of a scenario: the clock thread (iceoryx2, recording) and the
-//! tokio side (spawning, supervision, Ctrl-C), and how they hand over.
+//! tokio side (spawning, supervision, Ctrl-C and the other stop signals),
+//! and how they hand over.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -20,6 +21,11 @@ use record::{Record, RecordError};
 use crate::scenario::Scenario;
 use crate::supervise::{AgentProgram, ClockInput, SpawnError, Supervisor, SupervisorRequest};
 
+#[path = "run_ending.rs"]
+mod ending;
+pub use ending::{Ending, EXIT_AGENT_LOST, EXIT_STOPPED};
+use ending::{unasked_losses, StopSignals};
+
 /// How long agents get to exit after the last step before they are killed.
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(3);
 
@@ -33,10 +39,25 @@ pub struct RunOptions {
 pub struct RunOutcome {
     pub dir: PathBuf,
     pub swarm: SwarmId,
+    /// The steps the scenario asked for.
+    pub steps: u32,
     pub steps_completed: u32,
     pub table: String,
     pub agents_lost: usize,
+    /// Robots lost that nobody asked to kill, one entry per lost process
+    /// (`summary.json`'s `agents_lost` less the requested kills).
+    pub lost_unasked: Vec<AgentId>,
+    /// The run was asked to stop (Ctrl-C, SIGINT, SIGTERM, SIGHUP) before
+    /// it ended; `summary.json`'s `stopped_early`.
     pub stopped_early: bool,
+    /// The first stop signal received, if any.
+    pub stop_signal: Option<&'static str>,
+}
+
+impl RunOutcome {
+    pub fn ending(&self) -> Ending {
+        Ending::of(self.stopped_early, self.stop_signal, &self.lost_unasked, self.steps_completed, self.steps)
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -105,9 +126,22 @@ fn progress_bar(steps: u32, show: bool) -> ProgressBar {
     bar
 }
 
-/// Runs `scenario` to the end (or until Ctrl-C) and records it in
-/// `opts.out`.
+/// What the clock thread hands back at the end.
+struct ClockEnd {
+    steps_completed: u32,
+    table: String,
+    agents_lost: usize,
+    stopped_early: bool,
+    /// `summary.json` as written.
+    summary: Value,
+    /// The first write to the record that failed, if one did.
+    record_failed: Option<RecordError>,
+}
+
+/// Runs `scenario` to the end (or until Ctrl-C, SIGINT, SIGTERM or SIGHUP)
+/// and records it in `opts.out`.
 pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, RunError> {
+    let mut signals = StopSignals::listen();
     let swarm = new_swarm_id();
     let n = scenario.n_robots();
     let limits = run_loop::limits(n, &scenario);
@@ -133,7 +167,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let progress = progress_bar(scenario.steps, opts.progress);
     let thread = std::thread::Builder::new()
         .name("clock".into())
-        .spawn(move || -> Result<(u32, String, usize, bool), RunError> {
+        .spawn(move || -> Result<ClockEnd, RunError> {
             let scenario = clock_scenario;
             let bus = match Bus::open(swarm, n, &limits) {
                 Ok(bus) => {
@@ -171,12 +205,28 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             let _ = done_tx.send(());
             // Children exit (or are killed) now; record how each one ended.
             let _ = reaped_rx.recv();
+            // A stop the loop never saw: it ended first, with no agent left
+            // (a Ctrl-C in the terminal reaches the agents too), or with
+            // every step done (then nothing stopped early).
+            let mut late_stop = false;
+            // After a failed write (a full disk) the rest is best effort:
+            // the agents and the shared memory are cleaned up whatever the
+            // record can still take.
+            let mut failed = outcome.record_failed.take();
+            let mut keep = |r: Result<(), RecordError>| {
+                if let Err(e) = r {
+                    failed.get_or_insert(e);
+                }
+            };
             while let Ok(event) = outcome.inputs.try_recv() {
-                run_loop::record_lifecycle(&mut outcome.record, &mut [&mut score], outcome.steps_completed, true, event)?;
+                late_stop |= matches!(event, ClockInput::Stop);
+                keep(run_loop::record_lifecycle(&mut outcome.record, &mut [&mut score], outcome.steps_completed, true, event));
             }
+            let stopped_early =
+                outcome.stopped_early || (late_stop && outcome.steps_completed < scenario.steps);
             let cleaned = outcome.bus.cleanup_dead();
             if cleaned > 0 {
-                outcome.record.event(outcome.steps_completed, "stale_nodes_removed", json!({ "count": cleaned }))?;
+                keep(outcome.record.event(outcome.steps_completed, "stale_nodes_removed", json!({ "count": cleaned })));
             }
             drop(outcome.bus);
             let leftovers = transport::clean::remove_run(swarm);
@@ -184,9 +234,26 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
                 tracing::debug!(leftovers, "removed the run's remaining shared-memory files");
             }
             let wall = started.elapsed().as_secs_f64();
-            outcome.record.write_json("summary.json", &score.summary(outcome.steps_completed, wall))?;
-            outcome.record.flush_step()?;
-            Ok((outcome.steps_completed, score.table(), score.agents_lost().len(), outcome.stopped_early))
+            let mut summary = score.summary(outcome.steps_completed, wall);
+            let incomplete = failed.as_ref().map(|e| e.to_string());
+            if let Value::Object(keys) = &mut summary {
+                keys.entry("stopped_early").or_insert(Value::Bool(stopped_early || incomplete.is_some()));
+                keys.insert("record_incomplete".into(), incomplete.clone().map_or(Value::Bool(false), Value::String));
+            }
+            if let Some(reason) = &incomplete {
+                keep(outcome.record.event(outcome.steps_completed, "record_incomplete", json!({ "reason": reason })));
+                keep(outcome.record.flush_step());
+            }
+            keep(outcome.record.write_json("summary.json", &summary));
+            keep(outcome.record.flush_step());
+            Ok(ClockEnd {
+                steps_completed: outcome.steps_completed,
+                table: score.table(),
+                agents_lost: score.agents_lost().len(),
+                stopped_early,
+                summary,
+                record_failed: failed,
+            })
         })
         .map_err(|e| RunError::Thread(e.to_string()))?;
 
@@ -229,10 +296,13 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     }
 
     let mut done_rx = done_rx;
+    let mut stop_signal = None;
     loop {
         tokio::select! {
             _ = &mut done_rx => break,
-            _ = tokio::signal::ctrl_c() => {
+            name = signals.recv() => {
+                tracing::info!("{name}: stopping the run");
+                stop_signal.get_or_insert(name);
                 let _ = life_tx.send(ClockInput::Stop);
             }
             Some(request) = sup_rx.recv() => match request {
@@ -252,11 +322,25 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     supervisor.reap_all(SHUTDOWN_GRACE).await;
     drop(life_tx);
     let _ = reaped_tx.send(());
-    let (steps_completed, table, agents_lost, stopped_early) = joined.await?;
-    if steps_completed == 0 && !stopped_early {
+    let end = joined.await?;
+    // The run stopped cleanly, but its record is incomplete: an error.
+    if let Some(e) = end.record_failed {
+        return Err(RunError::Record(e));
+    }
+    if end.steps_completed == 0 && !end.stopped_early {
         return Err(RunError::NoAgents(log_dir));
     }
-    Ok(RunOutcome { dir, swarm, steps_completed, table, agents_lost, stopped_early })
+    Ok(RunOutcome {
+        dir,
+        swarm,
+        steps: scenario.steps,
+        steps_completed: end.steps_completed,
+        table: end.table,
+        agents_lost: end.agents_lost,
+        lost_unasked: unasked_losses(&end.summary, supervisor.kills_requested()),
+        stopped_early: end.stopped_early,
+        stop_signal: stop_signal.filter(|_| end.stopped_early),
+    })
 }
 
 /// The default output folder: `runs/<scenario>-<unix seconds>`.

@@ -2,9 +2,10 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
-use orchestrator::run::{default_out, run, RunOptions};
+use orchestrator::run::{default_out, run, Ending, RunOptions, EXIT_STOPPED};
 use orchestrator::scenario::Scenario;
 use orchestrator::trials::{self, TrialsOptions};
 
@@ -33,7 +34,8 @@ pub struct Args {
     pub trials: Option<u32>,
 }
 
-pub fn main(args: &Args) -> Result<()> {
+/// The exit status is the run's [`Ending`] (README, "Exit status").
+pub fn main(args: &Args) -> Result<ExitCode> {
     let scenario = orchestrator::config::load_with(&args.config, args.seed, args.steps)?;
     if let Some(rate) = args.rate {
         if !(rate > 0.0 && rate.is_finite()) {
@@ -63,7 +65,11 @@ pub fn main(args: &Args) -> Result<()> {
         if outcome.stopped_early { ", stopped early" } else { "" },
         outcome.dir.display()
     );
-    Ok(())
+    let ending = outcome.ending();
+    if ending != Ending::Complete {
+        eprintln!("swarm: {ending} (exit status {})", ending.exit_code());
+    }
+    Ok(ExitCode::from(ending.exit_code()))
 }
 
 /// `--trials N`: every trial's scenario is drawn first (so a scenario that
@@ -74,7 +80,7 @@ fn main_trials(
     trials: u32,
     rate: Option<f64>,
     runtime: &tokio::runtime::Runtime,
-) -> Result<()> {
+) -> Result<ExitCode> {
     let plan = trials::plan(&scenario, &out, trials).context("cannot set up the trials")?;
     let opts = TrialsOptions { rate, progress: std::io::stderr().is_terminal() };
     let n = scenario.n_robots();
@@ -90,5 +96,11 @@ fn main_trials(
         out.display(),
         out.join("aggregate.csv").display()
     );
-    Ok(())
+    // Only the stop is known here: the trials do not hand back their
+    // agents' losses (each trial's summary.json lists them).
+    if outcome.stopped_early {
+        eprintln!("swarm: trials stopped early (exit status {EXIT_STOPPED})");
+        return Ok(ExitCode::from(EXIT_STOPPED));
+    }
+    Ok(ExitCode::SUCCESS)
 }
