@@ -34,8 +34,12 @@ pub fn broken_config(test: &str, args: Option<&[&str]>, extra: &str) -> PathBuf 
 
 pub fn run_config(cfg: &Path, out: &Path) -> std::process::Output {
     let output = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
-    assert!(
-        output.status.success(),
+    // A robot that crashed or hung until the end is a loss nobody asked
+    // for (exit status 4); bad messages lose no one (0).
+    let lost = !json(&out.join("summary.json"))["agents_lost"].as_array().is_some_and(Vec::is_empty);
+    assert_eq!(
+        output.status.code(),
+        Some(if lost { 4 } else { 0 }),
         "{}: {}\n{}",
         cfg.display(),
         output.status,

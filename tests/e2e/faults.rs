@@ -16,7 +16,8 @@ fn a_killed_agent_is_noticed_and_the_run_completes() {
     let killed = std::process::Command::new("kill").args(["-9", &victim.to_string()]).status().unwrap();
     assert!(killed.success());
     let output = child.wait_with_output().unwrap();
-    assert!(output.status.success(), "swarm failed: {}", String::from_utf8_lossy(&output.stderr));
+    // A kill from outside is a loss nobody asked for: exit status 4.
+    assert_eq!(output.status.code(), Some(4), "swarm: {}", String::from_utf8_lossy(&output.stderr));
 
     let events = events(&out);
     let exit = events
