@@ -64,6 +64,9 @@ impl RunOutcome {
 pub enum RunError {
     #[error(transparent)]
     Record(#[from] RecordError),
+    /// `--out` refused (not empty, in use, a link) or not set up.
+    #[error(transparent)]
+    Folder(#[from] record::FolderError),
     #[error(transparent)]
     Clock(#[from] ClockError),
     #[error(transparent)]
@@ -146,7 +149,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     crate::fds::raise_for(n).map_err(RunError::FdLimit)?;
     let program = AgentProgram::locate()?;
     let dir = opts.out.clone();
-    let record = Record::create(&dir)?;
+    let record = Record::create(&dir, record::Existing::Refuse)?;
     let log_dir = dir.join("logs");
     std::fs::create_dir_all(&log_dir).map_err(|source| RecordError { path: log_dir.clone(), source })?;
     record.write_json("run.json", &run_json(&scenario, swarm, &program, &[]))?;

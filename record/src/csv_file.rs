@@ -41,7 +41,7 @@ impl<T: Serialize> CsvFile<T> {
     /// Creates `dir/name` with `header` as its first line, on disk at once.
     pub(crate) fn create(dir: &Path, name: &str, header: &str) -> Result<Self, RecordError> {
         let path = dir.join(name);
-        let mut file = File::create(&path).map_err(at(&path))?;
+        let mut file = crate::folder::create_new(&path).map_err(at(&path))?;
         let head = format!("{header}\n");
         file.write_all(head.as_bytes()).map_err(at(&path))?;
         Ok(Self { path, file, written: head.len() as u64, pending: writer(), row: PhantomData })

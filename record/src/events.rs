@@ -29,7 +29,7 @@ pub fn line(step: u32, kind: &str, fields: Value) -> Value {
 impl EventFile {
     pub(crate) fn create(dir: &Path) -> Result<Self, RecordError> {
         let path = dir.join("events.jsonl");
-        let file = File::create(&path).map_err(at(&path))?;
+        let file = crate::folder::create_new(&path).map_err(at(&path))?;
         Ok(Self { path, file })
     }
 

@@ -8,6 +8,10 @@
 //! Each step's rows of a file are written in one `write_all`, each event
 //! line in one, PDFs and JSON files aside and renamed: a record cut short
 //! by a crash parses up to its last complete step.
+//!
+//! The folder is claimed first ([`folder`]): refused if it holds anything
+//! (unless a record there is to be replaced), locked while the record is
+//! written, and no file of it is ever written through a symbolic link.
 
 pub mod aggregate;
 pub mod csv_file;
@@ -15,6 +19,7 @@ pub mod error;
 pub mod estimates;
 pub mod events;
 pub mod figures;
+pub mod folder;
 pub mod format;
 pub mod load;
 pub mod measurements;
@@ -30,8 +35,8 @@ pub mod summary;
 pub mod topology;
 pub mod truth;
 
-use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::ffi::OsStr;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use protocol::sensor::Reading;
@@ -40,9 +45,11 @@ use protocol::{GridSpec, Pose, Vec2};
 use csv_file::CsvFile;
 use error::at;
 use events::EventFile;
+use folder::Dir;
 
 pub use error::{ReadError, RecordError};
 pub use estimates::{EstimateRow, HEADER as ESTIMATES_HEADER};
+pub use folder::{Existing, Folder, FolderError};
 pub use load::Loaded;
 pub use read::RecordDir;
 pub use run_info::RunInfo;
@@ -62,19 +69,33 @@ pub struct Record {
     measurements: CsvFile<measurements::Row>,
     estimates: CsvFile<estimates::Row>,
     events: EventFile,
+    /// `pdf/`, opened once: each estimator's folder is made from it.
+    pdf: Dir,
+    /// The claimed folder, its lock held as long as the record lives
+    /// (declared last: dropped after every file is closed).
+    folder: Folder,
 }
 
 impl Record {
-    pub fn create(dir: &Path) -> Result<Self, RecordError> {
-        fs::create_dir_all(dir.join("pdf")).map_err(at(dir))?;
+    /// Claims `dir` ([`Folder::claim`]: a folder that holds anything is
+    /// refused unless `existing` replaces the record it holds) and starts
+    /// the record's files in it. `logs/` is made here too, so that the
+    /// agents' logs go into a folder of this run, not through a link.
+    pub fn create(dir: &Path, existing: Existing) -> Result<Self, FolderError> {
+        let folder = Folder::claim(dir, existing)?;
+        let dir = folder.path().to_owned();
+        let pdf = folder.make_dir("pdf")?;
+        folder.make_dir("logs")?;
         Ok(Self {
-            dir: dir.to_owned(),
-            truth: CsvFile::create(dir, "truth.csv", truth::HEADER)?,
-            robots: CsvFile::create(dir, "robots.csv", robots::HEADER)?,
-            topology: CsvFile::create(dir, "topology.csv", topology::HEADER)?,
-            measurements: CsvFile::create(dir, "measurements.csv", measurements::HEADER)?,
-            estimates: CsvFile::create(dir, "estimates.csv", estimates::HEADER)?,
-            events: EventFile::create(dir)?,
+            truth: CsvFile::create(&dir, "truth.csv", truth::HEADER)?,
+            robots: CsvFile::create(&dir, "robots.csv", robots::HEADER)?,
+            topology: CsvFile::create(&dir, "topology.csv", topology::HEADER)?,
+            measurements: CsvFile::create(&dir, "measurements.csv", measurements::HEADER)?,
+            estimates: CsvFile::create(&dir, "estimates.csv", estimates::HEADER)?,
+            events: EventFile::create(&dir)?,
+            dir,
+            pdf,
+            folder,
         })
     }
 
@@ -83,16 +104,8 @@ impl Record {
     }
 
     pub fn write_json(&self, name: &str, value: &serde_json::Value) -> Result<(), RecordError> {
-        let path = self.dir.join(name);
-        let text = serde_json::to_string_pretty(value).unwrap_or_default();
-        // Write then rename, so a reader never sees half a file.
-        let tmp = self.dir.join(format!(".{name}.tmp"));
-        let written = fs::write(&tmp, text + "\n").map_err(at(&tmp)).and_then(|()| fs::rename(&tmp, &path).map_err(at(&path)));
-        if written.is_err() {
-            // A full disk must not leave a half-written temp file behind.
-            let _ = fs::remove_file(&tmp);
-        }
-        written
+        let text = serde_json::to_string_pretty(value).unwrap_or_default() + "\n";
+        write_aside(self.folder.dir(), &self.dir, name, text.as_bytes())
     }
 
     pub fn truth(&mut self, step: u32, target: usize, p: Vec2) -> Result<(), RecordError> {
@@ -132,24 +145,18 @@ impl Record {
 
     /// `pdf/<estimator>/a<agent>_t<target>_k<step>.npy`.
     pub fn pdf(&self, estimator: &str, agent: i64, target: u16, step: u32, grid: &GridSpec, mass: &[f64]) -> Result<(), RecordError> {
-        let dir = self.dir.join("pdf").join(estimator);
-        fs::create_dir_all(&dir).map_err(at(&dir))?;
-        let name = npy::file_name(agent, target, step);
-        let path = dir.join(&name);
-        // Written aside and renamed, so a crash never leaves half an array.
-        let tmp = dir.join(format!(".{name}.tmp"));
-        let write = || -> Result<(), RecordError> {
-            let mut out = BufWriter::new(File::create(&tmp).map_err(at(&tmp))?);
-            npy::write(&mut out, grid.ny as usize, grid.nx as usize, mass).map_err(at(&tmp))?;
-            out.flush().map_err(at(&tmp))?;
-            drop(out);
-            fs::rename(&tmp, &path).map_err(at(&path))
-        };
-        let written = write();
-        if written.is_err() {
-            let _ = fs::remove_file(&tmp);
+        let path = self.dir.join("pdf").join(estimator);
+        // One plain name: a path would be resolved, links and all.
+        if estimator.is_empty() || estimator.contains('/') || estimator == "." || estimator == ".." {
+            let e = std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a plain estimator name");
+            return Err(at(&path)(e));
         }
-        written
+        self.pdf.make_dir(OsStr::new(estimator)).map_err(at(&path)).and_then(|dir| {
+            let name = npy::file_name(agent, target, step);
+            let mut bytes = Vec::new();
+            npy::write(&mut bytes, grid.ny as usize, grid.nx as usize, mass).map_err(at(&path.join(&name)))?;
+            write_aside(&dir, &path, &name, &bytes)
+        })
     }
 
     /// Ends a step: everything written so far reaches the files.
@@ -160,4 +167,24 @@ impl Record {
         self.measurements.flush()?;
         self.estimates.flush()
     }
+}
+
+/// Writes `bytes` to `name` in `dir` (at `path`) aside and renames it, so a
+/// reader never sees half a file and a crash never leaves one. The file
+/// aside is created new and not through a link; the rename replaces a
+/// link at `name`, never its target.
+fn write_aside(dir: &Dir, path: &Path, name: &str, bytes: &[u8]) -> Result<(), RecordError> {
+    let tmp = format!(".{name}.tmp");
+    let tmp_path = path.join(&tmp);
+    let mut file = dir.create_file(OsStr::new(&tmp)).map_err(at(&tmp_path))?;
+    let written = file
+        .write_all(bytes)
+        .map_err(at(&tmp_path))
+        .and_then(|()| dir.rename(OsStr::new(&tmp), OsStr::new(name)).map_err(at(&path.join(name))));
+    if written.is_err() {
+        // A full disk must not leave a half-written temp file behind (the
+        // next write of the name would find it and fail).
+        let _ = dir.remove(OsStr::new(&tmp), false);
+    }
+    written
 }

@@ -51,13 +51,18 @@ pub fn run_config(cfg: &Path, out: &Path) -> std::process::Output {
 /// Healthy robots' rows of estimates.csv, keyed by (step, agent,
 /// estimator, target); every column but `sent_bytes`, which counts the
 /// links out, and those differ by construction.
-fn healthy_estimates(dir: &Path) -> BTreeMap<(u32, i64, String, u16), String> {
+fn healthy_estimates(dir: &Path, beliefs_only: bool) -> BTreeMap<(u32, i64, String, u16), String> {
     estimates(dir)
         .into_iter()
         .filter(|r| HEALTHY.iter().any(|&h| i64::try_from(h) == Ok(r.agent)))
         .map(|mut r| {
             let key = (r.step, r.agent, r.estimator.clone(), r.target);
             r.sent_bytes = 0;
+            if beliefs_only {
+                // A dead robot's pairs are filed empty by the others and an
+                // isolated one's waited for: the same beliefs, other buffers.
+                (r.cb_pairs, r.cb_bytes, r.recv_bytes, r.stored_lag, r.lost_pairs) = (0, 0, 0, 0, 0);
+            }
             // Compared as written, bit for bit (a NaN equals itself there).
             let line = record::csv_file::to_bytes(estimates::HEADER, &[r]).unwrap();
             (key, String::from_utf8(line).unwrap())
@@ -92,8 +97,10 @@ fn broken_run(test: &str, args: &[&str], isolated_from: Option<u32>) -> PathBuf 
     let out = out_dir(test);
     run_config(&cfg, &out);
     assert_eq!(json(&out.join("summary.json"))["steps_completed"], STEPS, "{test}: the run did not complete");
-    let got = healthy_estimates(&out);
-    let want = healthy_estimates(&reference(isolated_from));
+    // A crashed robot is gone for good; the reference's is only isolated.
+    let beliefs_only = args.first() == Some(&"--crash-at");
+    let got = healthy_estimates(&out, beliefs_only);
+    let want = healthy_estimates(&reference(isolated_from), beliefs_only);
     assert_eq!(got.len(), HEALTHY.len() * 2 * STEPS as usize, "{test}: every healthy robot reports every step");
     assert_eq!(got.len(), want.len());
     for (key, row) in &want {

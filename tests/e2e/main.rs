@@ -9,6 +9,7 @@ mod comparison;
 mod control;
 mod control_socket;
 mod determinism;
+mod disk;
 mod faults;
 mod faults_exact;
 mod fifo;

@@ -61,7 +61,7 @@ pub fn write_aggregate_csv(
         .collect();
     let path = out.join("aggregate.csv");
     let bytes = record::csv_file::to_bytes(AGGREGATE_HEADER, &rows).map_err(|e| TrialError::Io { path: path.clone(), source: e.into() })?;
-    std::fs::write(&path, bytes).map_err(io_at(&path))
+    record::folder::write_new(&path, &bytes).map_err(io_at(&path))
 }
 
 /// `mean,sd_trials,sd_pooled` of one quantity at one key.

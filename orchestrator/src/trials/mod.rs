@@ -80,6 +80,10 @@ pub enum TrialError {
     /// Every offset tried left the field by a rounding error.
     #[error("{key}: no offset tried keeps the path inside the field (rounding at its edge)")]
     Rounding { key: String },
+    /// The trials' folder was refused (not empty, in use, a link) or not
+    /// set up.
+    #[error(transparent)]
+    Folder(#[from] record::FolderError),
     /// A trial's run failed.
     #[error("trial {trial}: {source}")]
     Run {
@@ -161,6 +165,9 @@ pub async fn run_trials(
     opts: &TrialsOptions,
     mut started: impl FnMut(&Trial, u32),
 ) -> Result<TrialsOutcome, TrialError> {
+    // The folder as a whole is claimed as a single run's is (RECORD.md,
+    // "The folder"): each trial then makes its own inside it.
+    let _folder = record::Folder::claim(out, record::Existing::Refuse)?;
     let total = u32::try_from(trials.len()).unwrap_or(u32::MAX);
     let mut ran = Vec::with_capacity(trials.len());
     let mut stopped_early = false;

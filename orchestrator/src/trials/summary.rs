@@ -85,7 +85,7 @@ pub fn write_aggregate_json(
     });
     let path = out.join("aggregate.json");
     let text = serde_json::to_string_pretty(&aggregate).unwrap_or_default();
-    std::fs::write(&path, text + "\n").map_err(io_at(&path))?;
+    record::folder::write_new(&path, (text + "\n").as_bytes()).map_err(io_at(&path))?;
     Ok(table.text)
 }
 
