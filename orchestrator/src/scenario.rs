@@ -103,7 +103,8 @@ pub struct Scenario {
     pub clock: ClockMode,
     /// Steps per second: the pace of a realtime clock (always given), or an
     /// upper bound on a lockstep one's (`None`: as fast as the agents go).
-    /// Positive and finite. The command line's `--rate` replaces it.
+    /// In `(0, MAX_RATE]`. The command line's `--rate` replaces it
+    /// (`config::Overrides`), so this is the pace the run uses.
     pub rate: Option<f64>,
     /// Lockstep: how long to wait for a step's reports before recording
     /// the laggards as missing it.
@@ -218,7 +219,8 @@ impl Scenario {
     }
 
     /// The resolved scenario in `run.json`'s shape (docs/RECORD.md): `name`,
-    /// `seed`, `steps`, `clock`, `rate` (when set), `step_timeout_ms`,
+    /// `seed`, `steps`, `clock`, `rate` (the pace used, `--rate` or
+    /// `run.rate`, when either is set), `step_timeout_ms`,
     /// `grid`, `estimators`, `fifo` (`trimming`, `window`), `prior`,
     /// `network` (its topology's parameters, `loss` when set), `actions`
     /// (as [`action_json`] with `at`), `record.pdf_steps`, `agents` (`id`,

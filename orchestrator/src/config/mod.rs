@@ -3,12 +3,17 @@
 //! in every default, giving a [`Scenario`]. Any problem is a
 //! [`ConfigError`] naming the file, the key and the reason, so that
 //! `swarm check` can say precisely what is wrong before anything starts.
+//! [`load`] also refuses what is not a config file at all (a directory, a
+//! FIFO, a device, a file over [`MAX_CONFIG_BYTES`]) before reading it, and
+//! a scenario that needs more memory than this machine has ([`memory`]);
+//! [`parse`] checks the text alone, the same on every machine.
 //!
 //! The format is documented by the shipped configs in `configs/`.
 
 mod actions;
 mod check;
 mod key;
+pub mod memory;
 mod motion;
 mod network;
 mod planning;
@@ -17,12 +22,18 @@ mod sensor;
 mod supervision;
 mod validate;
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use crate::scenario::Scenario;
 pub use motion::DEFAULT_LINEAR_SIGMA;
 pub use supervision::{DEFAULT_MAX_RESTARTS, MAX_RESTARTS};
-pub use validate::{DEFAULT_STEP_TIMEOUT_MS, MAX_RATE};
+pub use validate::{check_rate, RateError, DEFAULT_STEP_TIMEOUT_MS, MAX_RATE};
+
+/// Largest config file: the shipped ones are at most a few KB, and the
+/// scale generator's at 1024 robots about 150 KB, so anything bigger is not
+/// a scenario (and `/dev/zero` is never read until memory runs out).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 
 /// Largest `field.nx` and `field.ny`: a 2000 x 2000 grid is 32 MB per PDF.
 pub const MAX_CELLS_PER_AXIS: u32 = 2000;
@@ -33,15 +44,19 @@ pub const MAX_ROBOTS: usize = 1024;
 /// Most targets in a scenario.
 pub const MAX_TARGETS: usize = 1024;
 
-/// Values given on the command line (`--seed`, `--steps`), applied before
-/// validation so they are checked like the file's own.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub(crate) struct Overrides {
+/// Values given on the command line (`--seed`, `--steps`, `--rate`),
+/// applied before validation so they are checked like the file's own.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Overrides {
     /// Replaces `run.seed`.
-    pub(crate) seed: Option<u64>,
+    pub seed: Option<u64>,
     /// Replaces `run.steps`. Paths must stay in the field for the new
     /// length; `record.pdf_steps` past it are dropped.
-    pub(crate) steps: Option<u32>,
+    pub steps: Option<u32>,
+    /// Replaces `run.rate`, with the same bounds ([`check_rate`]); it also
+    /// gives a realtime clock the rate the file may leave out. The
+    /// scenario's `rate`, and so `run.json`'s, is then this one.
+    pub rate: Option<f64>,
 }
 
 /// Why a config was refused. Every message starts with the file (and the
@@ -56,6 +71,13 @@ pub enum ConfigError {
         #[source]
         source: std::io::Error,
     },
+    /// A directory, a FIFO, a device...: refused before it is opened, since
+    /// reading one may block or never end.
+    #[error("{}: is {what}, not a config file", file.display())]
+    NotAFile { file: PathBuf, what: &'static str },
+    /// Bigger than [`MAX_CONFIG_BYTES`].
+    #[error("{}: is {} bytes; a config file is at most {} bytes", file.display(), memory::count(*bytes), memory::count(MAX_CONFIG_BYTES))]
+    TooBig { file: PathBuf, bytes: u64 },
     /// Not a scenario's shape: a TOML syntax error, an unknown key, a
     /// missing key or a value of the wrong type. `key` is `None` only for
     /// syntax errors.
@@ -72,6 +94,8 @@ impl ConfigError {
     pub fn file(&self) -> &Path {
         match self {
             ConfigError::Io { file, .. }
+            | ConfigError::NotAFile { file, .. }
+            | ConfigError::TooBig { file, .. }
             | ConfigError::Parse { file, .. }
             | ConfigError::Invalid { file, .. } => file,
         }
@@ -80,7 +104,7 @@ impl ConfigError {
     /// The offending key's full path (`robots[2].sensor.sigma`), if any.
     pub fn key(&self) -> Option<&str> {
         match self {
-            ConfigError::Io { .. } => None,
+            ConfigError::Io { .. } | ConfigError::NotAFile { .. } | ConfigError::TooBig { .. } => None,
             ConfigError::Parse { key, .. } => key.as_deref(),
             ConfigError::Invalid { key, .. } => Some(key),
         }
@@ -89,7 +113,7 @@ impl ConfigError {
     /// The 1-based line of the offending key, if known.
     pub fn line(&self) -> Option<usize> {
         match self {
-            ConfigError::Io { .. } => None,
+            ConfigError::Io { .. } | ConfigError::NotAFile { .. } | ConfigError::TooBig { .. } => None,
             ConfigError::Parse { line, .. } | ConfigError::Invalid { line, .. } => *line,
         }
     }
@@ -102,10 +126,11 @@ fn located(file: &Path, line: Option<usize>) -> String {
     }
 }
 
-/// Reads and validates the scenario at `path`. Its name defaults to the
-/// file stem.
+/// Reads and validates the scenario at `path`, and checks that this
+/// machine has the memory it needs ([`memory`]). Its name defaults
+/// to the file stem.
 pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
-    load_with(path, None, None)
+    load_overridden(path, &Overrides::default())
 }
 
 /// [`load`] with the command line's `--seed` and `--steps`, which replace
@@ -117,32 +142,95 @@ pub fn load_with(
     seed: Option<u64>,
     steps: Option<u32>,
 ) -> Result<Scenario, ConfigError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| ConfigError::Io { file: path.to_owned(), source })?;
-    parse_with(&text, path, seed, steps)
+    load_overridden(path, &Overrides { seed, steps, rate: None })
+}
+
+/// [`load`] with every command-line override ([`Overrides`]).
+pub fn load_overridden(path: &Path, over: &Overrides) -> Result<Scenario, ConfigError> {
+    let text = read_config(path)?;
+    let scenario = parse_overridden(&text, path, over)?;
+    memory::check(&scenario, &memory::available()).map_err(|p| invalid(path, &text, p))?;
+    Ok(scenario)
+}
+
+/// The file's text, if it is a regular file of at most
+/// [`MAX_CONFIG_BYTES`]: looked at before it is opened (opening a FIFO
+/// blocks), and read no further than the limit (a file may grow).
+fn read_config(path: &Path) -> Result<String, ConfigError> {
+    let io = |source| ConfigError::Io { file: path.to_owned(), source };
+    let check = |meta: &std::fs::Metadata| -> Result<(), ConfigError> {
+        if let Some(what) = not_a_file(&meta.file_type()) {
+            return Err(ConfigError::NotAFile { file: path.to_owned(), what });
+        }
+        if meta.len() > MAX_CONFIG_BYTES {
+            return Err(ConfigError::TooBig { file: path.to_owned(), bytes: meta.len() });
+        }
+        Ok(())
+    };
+    check(&std::fs::metadata(path).map_err(io)?)?;
+    let file = std::fs::File::open(path).map_err(io)?;
+    // Again on what was opened: the path may have been replaced meanwhile.
+    check(&file.metadata().map_err(io)?)?;
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1).read_to_string(&mut text).map_err(io)?;
+    let read = u64::try_from(text.len()).unwrap_or(u64::MAX);
+    if read > MAX_CONFIG_BYTES {
+        return Err(ConfigError::TooBig { file: path.to_owned(), bytes: read });
+    }
+    Ok(text)
+}
+
+/// What a file that is not a regular one is, in words.
+fn not_a_file(t: &std::fs::FileType) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_file() {
+        None
+    } else if t.is_dir() {
+        Some("a directory")
+    } else if t.is_fifo() {
+        Some("a FIFO (named pipe)")
+    } else if t.is_char_device() {
+        Some("a character device")
+    } else if t.is_block_device() {
+        Some("a block device")
+    } else if t.is_socket() {
+        Some("a socket")
+    } else {
+        Some("not a regular file")
+    }
 }
 
 /// Validates a scenario given as text; `file` is only named in errors and
-/// gives the default name.
+/// gives the default name. Unlike [`load`], it does not look at this
+/// machine's memory.
 pub fn parse(text: &str, file: &Path) -> Result<Scenario, ConfigError> {
-    parse_with(text, file, None, None)
+    parse_overridden(text, file, &Overrides::default())
 }
 
-/// [`parse`] with overrides, as [`load_with`].
+/// [`parse`] with `--seed` and `--steps`, as [`load_with`].
 pub fn parse_with(
     text: &str,
     file: &Path,
     seed: Option<u64>,
     steps: Option<u32>,
 ) -> Result<Scenario, ConfigError> {
+    parse_overridden(text, file, &Overrides { seed, steps, rate: None })
+}
+
+/// [`parse`] with every command-line override.
+pub fn parse_overridden(text: &str, file: &Path, over: &Overrides) -> Result<Scenario, ConfigError> {
     let raw = read_raw(text, file)?;
     let stem = file.file_stem().and_then(|s| s.to_str());
-    validate::scenario(&raw, stem, &Overrides { seed, steps }).map_err(|p| ConfigError::Invalid {
+    validate::scenario(&raw, stem, over).map_err(|p| invalid(file, text, p))
+}
+
+fn invalid(file: &Path, text: &str, p: key::Problem) -> ConfigError {
+    ConfigError::Invalid {
         file: file.to_owned(),
         key: p.key.to_string(),
         line: p.key.line_in(text),
         reason: p.reason,
-    })
+    }
 }
 
 /// Stage one: TOML into `RawConfig`, with the key path of any

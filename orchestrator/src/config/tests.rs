@@ -303,6 +303,39 @@ fn overrides_apply_before_validation() {
     assert!(e.to_string().contains("command line"), "{e}");
 }
 
+/// `--rate` has `run.rate`'s bounds, replaces it, stands in for it under a
+/// realtime clock, and is what `run.json` records.
+#[test]
+fn rate_override_is_checked_and_recorded() {
+    let rate = |r: f64| Overrides { rate: Some(r), ..Overrides::default() };
+    let s = parse_overridden(BASE, file(), &rate(5.0)).unwrap();
+    assert_eq!(s.rate, Some(5.0));
+    assert_eq!(s.record_json()["rate"], json!(5.0));
+    let capped = with("steps = 20", "steps = 20\nrate = 2.5");
+    assert_eq!(parse_overridden(&capped, file(), &rate(7.0)).unwrap().record_json()["rate"], json!(7.0));
+    assert_eq!(ok(&capped).record_json()["rate"], json!(2.5), "the config's, without --rate");
+    let realtime = with("steps = 20", "steps = 20\nclock = \"realtime\"");
+    assert_eq!(err(&realtime).key(), Some("run.rate"));
+    assert_eq!(parse_overridden(&realtime, file(), &rate(10.0)).unwrap().rate, Some(10.0));
+    assert_eq!(parse_overridden(BASE, file(), &rate(MAX_RATE)).unwrap().rate, Some(MAX_RATE));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, MAX_RATE * 1.01, 1e9] {
+        let e = parse_overridden(&capped, file(), &rate(bad)).unwrap_err();
+        assert_eq!(e.key(), Some("run.rate"), "{e}");
+        let shown = e.to_string();
+        assert!(shown.contains("(0, 10000] (steps per second)") && shown.contains("(from the command line)"), "{shown}");
+    }
+    // One set of bounds for both.
+    assert_eq!(check_rate(10.0), Ok(10.0));
+    assert_eq!(check_rate(0.0), Err(RateError(0.0)));
+    assert!(check_rate(f64::NAN).is_err());
+    assert_eq!(
+        check_rate(-2.0).unwrap_err().to_string(),
+        "must be a number in (0, 10000] (steps per second), got -2"
+    );
+    let e = err(&with("steps = 20", "steps = 20\nrate = -2"));
+    assert!(e.to_string().ends_with("run.rate: must be a number in (0, 10000] (steps per second), got -2"), "{e}");
+}
+
 #[test]
 fn record_json_has_run_json_shapes() {
     let v = ok(BASE).record_json();

@@ -31,6 +31,21 @@ const MAX_STEP_TIMEOUT_MS: i64 = 3_600_000;
 /// exchange PDFs can keep up with, so a larger number is a typo.
 pub const MAX_RATE: f64 = 10_000.0;
 
+/// A pace out of bounds: `run.rate` or `--rate`.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("must be a number in (0, {MAX_RATE}] (steps per second), got {0}")]
+pub struct RateError(pub f64);
+
+/// The bounds of a rate in steps per second, `(0, MAX_RATE]`, the same for
+/// the config's `run.rate` and the command line's `--rate`. NaN fails.
+pub fn check_rate(rate: f64) -> Result<f64, RateError> {
+    if rate > 0.0 && rate <= MAX_RATE {
+        Ok(rate)
+    } else {
+        Err(RateError(rate))
+    }
+}
+
 pub(crate) fn scenario(
     raw: &RawConfig,
     file_stem: Option<&str>,
@@ -213,16 +228,18 @@ fn run(key: &Key, raw: &RawRun, over: &Overrides) -> Checked<Run> {
         }
     };
     let rate_key = key.field("rate");
-    let rate = match (clock, raw.rate) {
-        (ClockMode::Realtime, None) => {
-            return Err(rate_key
-                .problem("is required for clock \"realtime\" (steps per second, e.g. rate = 10)"))
-        }
-        (_, None) => None,
-        (_, Some(r)) => {
-            Some(check::in_left_open(&rate_key, r, 0.0, MAX_RATE, "(0, 10000] (steps per second)")?)
-        }
+    // `--rate` replaces the file's, as `--steps` does.
+    let rate = match (over.rate, raw.rate) {
+        (Some(r), _) => Some(
+            check_rate(r).map_err(|e| rate_key.problem(format!("{e} (from the command line)")))?,
+        ),
+        (None, Some(r)) => Some(check_rate(r).map_err(|e| rate_key.problem(e.to_string()))?),
+        (None, None) => None,
     };
+    if clock == ClockMode::Realtime && rate.is_none() {
+        return Err(rate_key
+            .problem("is required for clock \"realtime\" (steps per second, e.g. rate = 10)"));
+    }
     let step_timeout_ms = match raw.step_timeout_ms {
         None => DEFAULT_STEP_TIMEOUT_MS,
         Some(ms) => {

@@ -1,0 +1,544 @@
+//! How much memory a scenario needs, roughly, so that one the machine cannot
+//! hold is refused before anything starts rather than found out by the
+//! kernel's OOM killer an hour in. Validation bounds each size (cells per
+//! axis, targets, robots, steps); this bounds their product.
+//!
+//! What is counted (bytes resident while the run is at its largest):
+//!
+//! Per agent process:
+//! - the process itself (measured, 1.5 MiB) and its transport ports: every
+//!   agent subscribes to every peer's buffer and holds a notifier for it,
+//!   about 800 KiB of iceoryx2 port state per peer (measured: 472 + 288 KiB
+//!   per peer, resident from the start). Quadratic in the swarm: the term
+//!   that bounds large swarms.
+//! - the grid's cell centres (16 bytes a cell), once for the agent and once
+//!   per estimator;
+//! - per estimator, the beliefs it keeps per target (a grid PDF is 8 bytes
+//!   a cell; a particle set 24 bytes a particle plus its histogram):
+//!   LIFO one per static target, the stored belief and the estimate per
+//!   moving one, plus the copy a step reruns; FIFO the stored belief, the
+//!   estimate, the step's running copy and [`DEFAULT_REPLAY_DEPTH`] + 1
+//!   cached times (the cache full, which a run reaches once some robot's
+//!   pairs lag that many steps; a well-connected swarm keeps fewer);
+//!   CbDF its own PDF, the round's sum, share and encoding, and every
+//!   peer's round message raw and decoded (every peer's: the transport is
+//!   a full mesh, links are applied on arrival);
+//! - a filter step's working set (prediction's two buffers, the update's
+//!   log posterior; a particle resampling's copies);
+//! - the pairs its buffers hold (LIFO one per robot, FIFO one per robot
+//!   and time not yet trimmed, counted as 24 times with trimming) and the
+//!   step's messages: the one it sends and every peer's, raw and decoded;
+//! - the report, with every PDF at a step that records them, built and
+//!   encoded;
+//! - the shared-memory samples its messages occupy (a power of two of at
+//!   least 4 KiB each; one in flight per subscriber and one being written,
+//!   tmpfs pages being allocated only when written).
+//!
+//! The orchestrator: its process and ports (measured: 1.1 MiB per agent),
+//! CF (the grid, a PDF per target, its recorded copy and a step's working
+//! set), every agent's report of a step that records PDFs (raw and
+//! decoded), and the link set of every step, which the scoreboard keeps.
+//!
+//! Not counted: program text (shared), the planner's fit (pooled to a few
+//! hundred points), buffers of the record's writers, a restarted agent
+//! briefly overlapping its predecessor. Measured against `scale6` to
+//! `scale64` and grids up to 300 x 300 the estimate is above the resident
+//! anonymous memory by up to 2x (FIFO with many targets, whose replay
+//! cache a short well-connected run never fills) and within 10% for the
+//! scale configs, whose transport ports dominate.
+
+use std::fmt;
+
+use estimation::dbf::DEFAULT_REPLAY_DEPTH;
+use estimation::filter::DEFAULT_PARTICLES;
+use protocol::model::EstimatorKind;
+
+use super::key::{Key, Problem};
+use crate::links::Topology;
+use crate::scenario::Scenario;
+
+const KIB: u64 = 1024;
+const MIB: u64 = 1024 * KIB;
+const GIB: u64 = 1024 * MIB;
+
+/// What is assumed available when `/proc/meminfo` cannot be read.
+pub const ASSUMED_AVAILABLE: u64 = 16 * GIB;
+
+/// An agent with no peers on a tiny grid (measured).
+const AGENT_BASE: u64 = 3 * MIB / 2;
+/// An agent's subscriber and notifier for one peer (measured).
+const AGENT_PER_PEER: u64 = 800 * KIB;
+/// The orchestrator with no agents (measured).
+const ORCHESTRATOR_BASE: u64 = 2 * MIB;
+/// The orchestrator's ports and bookkeeping for one agent (measured).
+const ORCHESTRATOR_PER_AGENT: u64 = 1152 * KIB;
+/// A cell centre (`Vec2`).
+const CENTRE: u64 = 16;
+/// A PDF's mass per cell.
+const MASS: u64 = 8;
+/// A particle: position and weight.
+const PARTICLE: u64 = 24;
+/// A pair in memory: agent, step, pose, the readings' vector...
+const PAIR: u64 = 64;
+/// ... and one reading per target.
+const READING: u64 = 32;
+/// A pair on the wire: header fields, then a reading per target.
+const PAIR_WIRE: u64 = 16;
+const READING_WIRE: u64 = 24;
+/// With trimming, FIFO holds the pairs of the times not yet known to be
+/// everywhere: about the network's diameter and a few steps of track-list
+/// round trip. Without it, every time (or the window).
+const TRIMMED_TIMES: u64 = 24;
+/// iceoryx2 hands out slices from 4 KiB, in powers of two.
+const MIN_SLICE: u64 = 4096;
+/// A report without PDFs: header, pose, readings, per estimate figures.
+const REPORT_BASE: u64 = 4096;
+const ESTIMATE: u64 = 160;
+/// The scoreboard's link set of one step: two sorted sets per robot, and
+/// each link in two of them.
+const LINKS_PER_ROBOT: u64 = 96;
+const LINKS_PER_LINK: u64 = 24;
+
+/// Whose memory a [`Term`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Whose {
+    /// Each agent process holds this much.
+    Agent,
+    Orchestrator,
+}
+
+/// One counted item of the estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Term {
+    pub whose: Whose,
+    /// Bytes; an agent's term is per agent.
+    pub bytes: u64,
+    /// What is counted, as the product it is: `fifo: 1,024 targets x 16
+    /// PDFs x 4,000,000 cells x 8 bytes (...)`.
+    pub what: String,
+    /// The config key that drives it, for the refusal.
+    key: Key,
+}
+
+impl Term {
+    /// The config key that drives this term (`field`, `targets`, `robots`,
+    /// `record.pdf_steps`, `run.steps`).
+    pub fn key(&self) -> String {
+        self.key.to_string()
+    }
+}
+
+/// The estimate of one scenario: see the module doc for what is counted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MemoryEstimate {
+    pub agents: u64,
+    pub terms: Vec<Term>,
+}
+
+impl MemoryEstimate {
+    /// What one agent process needs.
+    pub fn per_agent(&self) -> u64 {
+        self.sum(Whose::Agent)
+    }
+
+    pub fn orchestrator(&self) -> u64 {
+        self.sum(Whose::Orchestrator)
+    }
+
+    /// Every agent and the orchestrator.
+    pub fn total(&self) -> u64 {
+        self.agents.saturating_mul(self.per_agent()).saturating_add(self.orchestrator())
+    }
+
+    /// The term that adds the most to the total (an agent's counted once
+    /// per agent).
+    pub fn biggest(&self) -> Option<&Term> {
+        self.terms.iter().max_by_key(|t| self.share(t))
+    }
+
+    /// What `term` adds to the total.
+    pub fn share(&self, term: &Term) -> u64 {
+        match term.whose {
+            Whose::Agent => term.bytes.saturating_mul(self.agents),
+            Whose::Orchestrator => term.bytes,
+        }
+    }
+
+    fn sum(&self, whose: Whose) -> u64 {
+        self.terms.iter().filter(|t| t.whose == whose).fold(0, |a, t| a.saturating_add(t.bytes))
+    }
+}
+
+impl fmt::Display for MemoryEstimate {
+    /// `about 63.0 MiB (6 agents x 9.3 MiB + the orchestrator's 7.2 MiB)`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "about {} ({} agent{} x {} + the orchestrator's {})",
+            bytes(self.total()),
+            self.agents,
+            if self.agents == 1 { "" } else { "s" },
+            bytes(self.per_agent()),
+            bytes(self.orchestrator())
+        )
+    }
+}
+
+/// The memory a new run can have.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Available {
+    pub bytes: u64,
+    /// Where the figure comes from: `MemAvailable`, a cgroup limit, or
+    /// assumed.
+    pub source: &'static str,
+}
+
+impl fmt::Display for Available {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} ({})", bytes(self.bytes), self.source)
+    }
+}
+
+/// This machine's available memory: `MemAvailable` from `/proc/meminfo`,
+/// or what a cgroup v2 limit leaves if that is less; [`ASSUMED_AVAILABLE`]
+/// if neither can be read.
+pub fn available() -> Available {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| mem_available(&t));
+    let cgroup = cgroup_room(
+        std::fs::read_to_string("/sys/fs/cgroup/memory.max").ok().as_deref(),
+        std::fs::read_to_string("/sys/fs/cgroup/memory.current").ok().as_deref(),
+    );
+    match (meminfo, cgroup) {
+        (Some(m), Some(c)) if c < m => Available { bytes: c, source: "cgroup memory.max" },
+        (Some(m), _) => Available { bytes: m, source: "MemAvailable" },
+        (None, Some(c)) => Available { bytes: c, source: "cgroup memory.max" },
+        (None, None) => Available { bytes: ASSUMED_AVAILABLE, source: "assumed: /proc/meminfo unreadable" },
+    }
+}
+
+/// `MemAvailable:  24004984 kB` in bytes.
+fn mem_available(meminfo: &str) -> Option<u64> {
+    let line = meminfo.lines().find_map(|l| l.strip_prefix("MemAvailable:"))?;
+    let mut words = line.split_whitespace();
+    let value: u64 = words.next()?.parse().ok()?;
+    match words.next() {
+        Some("kB") => value.checked_mul(KIB),
+        None => Some(value),
+        Some(_) => None,
+    }
+}
+
+/// What a cgroup v2 limit leaves: `memory.max - memory.current`, `None`
+/// without a limit (`max`) or unreadable files.
+fn cgroup_room(max: Option<&str>, current: Option<&str>) -> Option<u64> {
+    let max: u64 = max?.trim().parse().ok()?;
+    let current: u64 = current?.trim().parse().ok()?;
+    Some(max.saturating_sub(current))
+}
+
+/// The estimate of `s` (see the module doc).
+pub fn estimate(s: &Scenario) -> MemoryEstimate {
+    Estimator::new(s).terms()
+}
+
+/// Refuses `s` if it needs more than `available`, at the key that drives
+/// its biggest term.
+pub(crate) fn check(s: &Scenario, available: &Available) -> Result<MemoryEstimate, Problem> {
+    let e = estimate(s);
+    if e.total() <= available.bytes {
+        return Ok(e);
+    }
+    let Some(big) = e.biggest() else { return Ok(e) };
+    let per = match big.whose {
+        Whose::Agent if e.agents > 1 => " per agent",
+        _ => "",
+    };
+    Err(big.key.problem(format!(
+        "the scenario needs {e}, more than this machine has available, {available}; the most is {} = {}{per}",
+        big.what,
+        bytes(big.bytes)
+    )))
+}
+
+/// The sizes the terms are products of, as `u64`.
+struct Estimator<'a> {
+    s: &'a Scenario,
+    n: u64,
+    targets: u64,
+    moving: u64,
+    cells: u64,
+    estimators: u64,
+    particles: u64,
+}
+
+impl<'a> Estimator<'a> {
+    fn new(s: &'a Scenario) -> Self {
+        let moving = s.targets.iter().filter(|t| !t.model.is_static()).count();
+        Self {
+            s,
+            n: to_u64(s.n_robots()),
+            targets: to_u64(s.n_targets()),
+            moving: to_u64(moving),
+            cells: to_u64(s.grid.cells()),
+            estimators: to_u64(s.estimators.len()),
+            particles: to_u64(DEFAULT_PARTICLES.get()),
+        }
+    }
+
+    /// `targets` if there are several (fewer targets is the fix), else
+    /// `field` (a coarser grid is).
+    fn belief_key(&self) -> Key {
+        if self.targets > 1 {
+            Key::root().field("targets")
+        } else {
+            Key::root().field("field")
+        }
+    }
+
+    fn terms(&self) -> MemoryEstimate {
+        let mut terms = Vec::new();
+        let robots = Key::root().field("robots");
+        let field = Key::root().field("field");
+        let pdf_key = Key::root().field("record").field("pdf_steps");
+        let (n, cells, t) = (self.n, self.cells, self.targets);
+        let peers = n.saturating_sub(1);
+        let agent = |bytes: u64, key: &Key, what: String| Term { whose: Whose::Agent, bytes, what, key: key.clone() };
+        let orch = |bytes: u64, key: &Key, what: String| Term { whose: Whose::Orchestrator, bytes, what, key: key.clone() };
+
+        terms.push(agent(AGENT_BASE, &robots, "the agent process".into()));
+        if peers > 0 {
+            terms.push(agent(
+                mul(&[peers, AGENT_PER_PEER]),
+                &robots,
+                format!("{} peers x 800 KiB of transport ports (a subscriber and a notifier each)", count(peers)),
+            ));
+        }
+        let grids = self.estimators + 1;
+        terms.push(agent(
+            mul(&[grids, cells, CENTRE]),
+            &field,
+            format!("{grids} grids x {} cells x 16 bytes (cell centres: the agent's and each estimator's)", count(cells)),
+        ));
+        for &kind in &self.s.estimators {
+            let (bytes, what) = self.beliefs(kind);
+            terms.push(agent(bytes, &self.belief_key(), what));
+        }
+        let pf = self.s.estimators.iter().any(|k| matches!(k, EstimatorKind::LifoPf | EstimatorKind::FifoPf));
+        let working = mul(&[3, cells, MASS]) + if pf { mul(&[3, self.particles, PARTICLE]) } else { 0 };
+        terms.push(agent(
+            working,
+            &field,
+            format!("a filter step's working set: 3 x {} cells x 8 bytes{}", count(cells), if pf { " and 3 particle sets" } else { "" }),
+        ));
+
+        let (held, message) = self.pairs();
+        if held > 0 {
+            terms.push(agent(held, &robots, "the pairs the buffers hold".into()));
+            let copies = 1 + 2 * peers;
+            terms.push(agent(
+                mul(&[copies, message]),
+                &robots,
+                format!("a step's messages: {} x {} (the one sent, every peer's raw and decoded)", count(copies), bytes(message)),
+            ));
+        }
+        let round = if self.s.estimators.contains(&EstimatorKind::Cbdf) { mul(&[t, cells, MASS]) } else { 0 };
+        let peer_slice = slice(message.max(round));
+        terms.push(agent(
+            mul(&[peers + 2, peer_slice]),
+            &robots,
+            format!("{} shared-memory samples x {} of the agent's messages", count(peers + 2), bytes(peer_slice)),
+        ));
+
+        let pdfs = !self.s.pdf_steps.is_empty();
+        let report_pdfs = if pdfs { mul(&[self.estimators, t, cells, MASS]) } else { 0 };
+        let report = REPORT_BASE + mul(&[self.estimators, t, ESTIMATE]) + report_pdfs;
+        let report_key = if pdfs { &pdf_key } else { &robots };
+        terms.push(agent(
+            mul(&[2, report]) + mul(&[2, slice(report)]),
+            report_key,
+            if pdfs {
+                format!(
+                    "a report with {} estimators x {} targets x {} cells x 8 bytes of PDFs, built, encoded and in 2 samples",
+                    self.estimators,
+                    count(t),
+                    count(cells)
+                )
+            } else {
+                "a report, built, encoded and in 2 samples".into()
+            },
+        ));
+
+        terms.push(orch(ORCHESTRATOR_BASE, &robots, "the orchestrator process".into()));
+        terms.push(orch(
+            mul(&[n, ORCHESTRATOR_PER_AGENT]),
+            &robots,
+            format!("{} agents x 1.1 MiB of ports and bookkeeping", count(n)),
+        ));
+        terms.push(orch(
+            mul(&[cells, CENTRE]) + mul(&[2 * t + 3, cells, MASS]),
+            &self.belief_key(),
+            format!(
+                "CF: {} targets x 2 PDFs x {} cells x 8 bytes (the filter's and the recorded copy), 3 more for a step, and the grid",
+                count(t),
+                count(cells)
+            ),
+        ));
+        if pdfs {
+            terms.push(orch(
+                mul(&[2, n, report_pdfs]),
+                &pdf_key,
+                format!(
+                    "the reports of a step that records PDFs: {} agents x {} (raw and decoded)",
+                    count(n),
+                    bytes(mul(&[2, report_pdfs]))
+                ),
+            ));
+        }
+        let links = self.links_per_step();
+        let steps = u64::from(self.s.steps);
+        terms.push(orch(
+            mul(&[steps, LINKS_PER_ROBOT * n + mul(&[LINKS_PER_LINK, links])]),
+            &Key::root().field("run").field("steps"),
+            format!("the link set of each of {} steps ({} robots, about {} links)", count(steps), count(n), count(links)),
+        ));
+        MemoryEstimate { agents: n, terms }
+    }
+
+    /// One estimator's beliefs, all targets: bytes and what they are.
+    fn beliefs(&self, kind: EstimatorKind) -> (u64, String) {
+        let (n, t, cells) = (self.n, self.targets, self.cells);
+        let grid_belief = mul(&[cells, MASS]);
+        let belief = match kind {
+            EstimatorKind::LifoPf | EstimatorKind::FifoPf => grid_belief + mul(&[self.particles, PARTICLE]),
+            _ => grid_belief,
+        };
+        let of = match kind {
+            EstimatorKind::LifoPf | EstimatorKind::FifoPf => {
+                format!("particle sets x ({} particles x 24 bytes + {} cells x 8 bytes)", count(self.particles), count(cells))
+            }
+            _ => format!("PDFs x {} cells x 8 bytes", count(cells)),
+        };
+        let name = kind.name();
+        match kind {
+            EstimatorKind::Lifo | EstimatorKind::LifoPf => {
+                let still = t - self.moving;
+                // The rerun copies one moving target's stored belief at a time.
+                let copies = still + 2 * self.moving + u64::from(self.moving > 0);
+                (
+                    mul(&[copies, belief]),
+                    format!("{name}: {} {of} (one per static target, stored and estimate per moving one, a rerun's copy)", count(copies)),
+                )
+            }
+            EstimatorKind::Fifo | EstimatorKind::FifoPf => {
+                // Stored, estimate, the step's running copy, and the cache
+                // one over its depth while a time is pushed (never more
+                // times than the run has).
+                let cached = to_u64(DEFAULT_REPLAY_DEPTH + 1).min(u64::from(self.s.steps));
+                let per_target = 3 + cached;
+                (
+                    mul(&[t, per_target, belief]),
+                    format!("{name}: {} targets x {per_target} {of} (stored, estimate, the step's copy, {cached} cached times)", count(t)),
+                )
+            }
+            EstimatorKind::Cbdf => {
+                let per_target = 4 + 2 * n.saturating_sub(1);
+                (
+                    mul(&[t, per_target, belief]),
+                    format!(
+                        "{name}: {} targets x {per_target} {of} (own, sum, share, encoded, and each of {} peers' round message raw and decoded)",
+                        count(t),
+                        count(n.saturating_sub(1))
+                    ),
+                )
+            }
+        }
+    }
+
+    /// The pairs the DBF buffers hold, in bytes, and the bytes of one
+    /// step's message (every DBF payload).
+    fn pairs(&self) -> (u64, u64) {
+        let (n, t) = (self.n, self.targets);
+        let steps = u64::from(self.s.steps);
+        let pair = PAIR + mul(&[READING, t]);
+        let wire = PAIR_WIRE + mul(&[READING_WIRE, t]);
+        let (mut held, mut message) = (0u64, 0u64);
+        for kind in &self.s.estimators {
+            let pairs = match kind {
+                EstimatorKind::Lifo | EstimatorKind::LifoPf => n,
+                EstimatorKind::Fifo | EstimatorKind::FifoPf => {
+                    let fifo = self.s.fifo;
+                    let times = if fifo.trimming { TRIMMED_TIMES.min(steps) } else { steps };
+                    let times = fifo.window.map_or(times, |w| times.min(u64::from(w)));
+                    // The track list: a row per robot, a bit per robot.
+                    message = message.saturating_add(mul(&[n, 8 + n.div_ceil(8)]));
+                    mul(&[n, times])
+                }
+                EstimatorKind::Cbdf => 0,
+            };
+            held = held.saturating_add(mul(&[pairs, pair]));
+            message = message.saturating_add(mul(&[pairs, wire]));
+        }
+        (held, message)
+    }
+
+    /// Links up in a step, at most: the topology's possible links, or for
+    /// `random_geometric` the pairs whose distance is within the radius if
+    /// robots were spread evenly over the field.
+    fn links_per_step(&self) -> u64 {
+        let n = self.n;
+        let all = mul(&[n, n.saturating_sub(1)]);
+        match &self.s.network.topology {
+            Topology::Complete => all,
+            Topology::RandomGeometric { radius } => {
+                let g = &self.s.grid;
+                let area = (g.x_max - g.x_min) * (g.y_max - g.y_min);
+                let fraction = (std::f64::consts::PI * radius * radius / area).clamp(0.0, 1.0);
+                // `as` saturates; the fraction is in [0, 1].
+                (all as f64 * fraction).ceil() as u64
+            }
+            other => other.possible_links(self.s.n_robots()).map_or(all, |l| to_u64(l.len())),
+        }
+    }
+}
+
+/// A product that saturates rather than wraps.
+fn mul(factors: &[u64]) -> u64 {
+    factors.iter().fold(1, |a: u64, &b| a.saturating_mul(b))
+}
+
+/// The slice iceoryx2 allocates for `bytes`: a power of two, at least 4 KiB.
+fn slice(bytes: u64) -> u64 {
+    bytes.max(MIN_SLICE).checked_next_power_of_two().unwrap_or(u64::MAX)
+}
+
+fn to_u64(v: usize) -> u64 {
+    u64::try_from(v).unwrap_or(u64::MAX)
+}
+
+/// `4,000,000`.
+pub fn count(v: u64) -> String {
+    let digits = v.to_string();
+    let mut out = String::with_capacity(digits.len() + digits.len() / 3);
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// `31.9 GiB`, `800.0 KiB`, `512 bytes`.
+pub fn bytes(v: u64) -> String {
+    const UNITS: [(u64, &str); 4] = [(GIB * 1024, "TiB"), (GIB, "GiB"), (MIB, "MiB"), (KIB, "KiB")];
+    for (unit, name) in UNITS {
+        if v >= unit {
+            // Display only: the rounding of a u64 to f64 does not matter.
+            return format!("{:.1} {name}", v as f64 / unit as f64);
+        }
+    }
+    format!("{v} bytes")
+}
+
+#[cfg(test)]
+mod tests;
