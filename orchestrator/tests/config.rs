@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use orchestrator::config::{self, ConfigError};
+use orchestrator::config::{self, memory, ConfigError};
 use orchestrator::links::switching::{fig3_12, Order};
 use orchestrator::links::{fjsc, Network, Topology};
 use orchestrator::scenario::Scenario;
@@ -34,12 +34,23 @@ fn shipped_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs")
 }
 
+fn e2e_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/e2e/configs")
+}
+
+/// Every config in `configs/` and `tests/e2e/configs/` loads, which
+/// includes the memory check; their estimates are printed (`cargo test
+/// --test config -- --nocapture`) so the figures stay visible.
 #[test]
 fn every_shipped_config_validates() {
     let files = toml_files(&shipped_dir());
     assert!(files.len() >= 3, "expected the section 3.3.5 configs in configs/");
-    for f in files {
-        let s = config::load(&f).unwrap_or_else(|e| panic!("{e}"));
+    let e2e = toml_files(&e2e_dir());
+    assert!(e2e.len() >= 3, "expected the end-to-end configs in tests/e2e/configs/");
+    let available = memory::available();
+    println!("available: {available}");
+    for f in files.iter().chain(&e2e) {
+        let s = config::load(f).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(
             Some(s.name.as_str()),
             f.file_stem().and_then(|s| s.to_str()),
@@ -48,7 +59,142 @@ fn every_shipped_config_validates() {
         );
         // The record of the resolved scenario is plain JSON.
         serde_json::to_string(&s.record_json()).unwrap();
+        let e = memory::estimate(&s);
+        assert!(e.total() <= available.bytes);
+        let big = e.biggest().unwrap();
+        println!(
+            "{:<30} {e}; most: {} ({})",
+            f.file_name().unwrap().to_string_lossy(),
+            big.what,
+            memory::bytes(e.share(big))
+        );
     }
+}
+
+/// A unique path in the temp dir, removed when dropped.
+struct Temp(PathBuf);
+
+impl Temp {
+    fn new(name: &str) -> Temp {
+        let dir = std::env::temp_dir().join(format!("swarm-config-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        Temp(dir.join(name))
+    }
+}
+
+impl Drop for Temp {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0).or_else(|_| std::fs::remove_dir(&self.0));
+    }
+}
+
+/// `swarm check CONFIG`, killed after 20 s: `(success, stdout, stderr)`.
+fn swarm_check(path: &Path) -> (bool, String, String) {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .arg("check")
+        .arg(path)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > std::time::Duration::from_secs(20) {
+            child.kill().unwrap();
+            panic!("swarm check {} did not answer within 20 s", path.display());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    let text = |b: Vec<u8>| String::from_utf8_lossy(&b).into_owned();
+    (out.status.success(), text(out.stdout), text(out.stderr))
+}
+
+/// Issue #11: 1,024 targets on a 2000 x 2000 grid passed `swarm check`
+/// and then needed far more memory than the machine had. FIFO keeps 16
+/// PDFs of 32 MB per target (over 500 GB an agent), which no test machine
+/// holds.
+#[test]
+fn a_scenario_beyond_this_machines_memory_is_refused_by_swarm_check() {
+    let mut text = String::from(
+        "[run]\nsteps = 20\n[field]\nx = [0.0, 100.0]\ny = [0.0, 100.0]\nnx = 2000\nny = 2000\n\
+         [network]\ntopology = \"ring\"\n[estimation]\nestimators = [\"fifo\"]\n\
+         [[robots]]\nsensor = { kind = \"range\", sigma = 5.0 }\nmotion = { kind = \"static\", at = [1.0, 1.0] }\n",
+    );
+    for i in 0..1024 {
+        let x = 5.0 + f64::from(i % 90);
+        text.push_str(&format!("[[targets]]\nmotion = {{ kind = \"static\", at = [{x}, 50.0] }}\n"));
+    }
+    let file = Temp::new("huge.toml");
+    std::fs::write(&file.0, &text).unwrap();
+    // The text alone is a valid scenario.
+    let s = config::parse(&text, &file.0).unwrap_or_else(|e| panic!("{e}"));
+    assert!(memory::estimate(&s).total() > memory::available().bytes);
+
+    let (ok, _, stderr) = swarm_check(&file.0);
+    assert!(!ok, "accepted");
+    assert!(stderr.contains("huge.toml:15: targets: the scenario needs about "), "{stderr}");
+    assert!(stderr.contains("more than this machine has available, "), "{stderr}");
+    assert!(stderr.contains("fifo: 1,024 targets x 16 PDFs x 4,000,000 cells x 8 bytes"), "{stderr}");
+    let e = config::load(&file.0).unwrap_err();
+    assert_eq!((e.key(), e.line()), (Some("targets"), Some(15)), "{e}");
+}
+
+/// A good config's check shows its estimate.
+#[test]
+fn swarm_check_shows_the_estimate() {
+    let (ok, stdout, stderr) = swarm_check(&shipped_dir().join("ring6-static-bearing.toml"));
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("; needs about ") && stdout.contains(" available)"), "{stdout}");
+}
+
+/// Not a config file: refused at once with the reason, before anything is
+/// read (`/dev/zero` used to be read until memory ran out; a FIFO blocks
+/// an open).
+#[test]
+fn what_is_not_a_config_file_is_refused_before_reading() {
+    let (ok, _, stderr) = swarm_check(Path::new("/dev/zero"));
+    assert!(!ok);
+    assert!(stderr.contains("/dev/zero: is a character device, not a config file"), "{stderr}");
+
+    let dir = Temp::new("a-directory.toml");
+    std::fs::create_dir(&dir.0).unwrap();
+    let e = config::load(&dir.0).unwrap_err();
+    assert!(matches!(e, ConfigError::NotAFile { what: "a directory", .. }), "{e}");
+
+    let fifo = Temp::new("fifo.toml");
+    let c_path = std::ffi::CString::new(fifo.0.to_str().unwrap()).unwrap();
+    // SAFETY: a valid NUL-terminated path; mkfifo only creates a file.
+    assert_eq!(unsafe { libc::mkfifo(c_path.as_ptr(), 0o600) }, 0, "mkfifo");
+    let (ok, _, stderr) = swarm_check(&fifo.0);
+    assert!(!ok);
+    assert!(stderr.contains("fifo.toml: is a FIFO (named pipe), not a config file"), "{stderr}");
+    assert_eq!(e.key(), None);
+}
+
+/// A file over MAX_CONFIG_BYTES is refused by its size, however it starts.
+#[test]
+fn a_config_over_the_size_limit_is_refused() {
+    let good = std::fs::read_to_string(shipped_dir().join("ring6-static-bearing.toml")).unwrap();
+    let limit = usize::try_from(config::MAX_CONFIG_BYTES).unwrap();
+    let at_limit = Temp::new("at-limit.toml");
+    // Padded with a comment to exactly the limit: accepted.
+    let pad = limit - good.len() - 2;
+    std::fs::write(&at_limit.0, format!("{good}#{}\n", "x".repeat(pad))).unwrap();
+    assert_eq!(std::fs::metadata(&at_limit.0).unwrap().len(), config::MAX_CONFIG_BYTES);
+    config::load(&at_limit.0).unwrap_or_else(|e| panic!("{e}"));
+
+    let over = Temp::new("over.toml");
+    std::fs::write(&over.0, format!("{good}#{}\n", "x".repeat(pad + 1))).unwrap();
+    let e = config::load(&over.0).unwrap_err();
+    assert!(matches!(e, ConfigError::TooBig { bytes, .. } if bytes == config::MAX_CONFIG_BYTES + 1), "{e}");
+    assert!(
+        e.to_string().ends_with("over.toml: is 1,048,577 bytes; a config file is at most 1,048,576 bytes"),
+        "{e}"
+    );
+    // The biggest shipped config is far below it.
+    let biggest = toml_files(&shipped_dir()).iter().chain(&toml_files(&e2e_dir())).map(|f| std::fs::metadata(f).unwrap().len()).max().unwrap();
+    assert!(biggest < config::MAX_CONFIG_BYTES / 16, "{biggest}");
 }
 
 /// The three configs reproduce the set-up of section 3.3.5: six robots on a
