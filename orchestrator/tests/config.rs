@@ -76,9 +76,7 @@ struct Temp(PathBuf);
 
 impl Temp {
     fn new(name: &str) -> Temp {
-        let dir = std::env::temp_dir().join(format!("swarm-config-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        Temp(dir.join(name))
+        Temp(std::env::temp_dir().join(format!("swarm-config-test-{}-{name}", std::process::id())))
     }
 }
 
