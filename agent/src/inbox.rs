@@ -65,7 +65,14 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
             continue;
         }
         if message.payloads.iter().any(|p| p.round().is_some()) {
-            stats.wrong_step += 1;
+            // A round of an earlier step: from a robot whose link was down
+            // then (every robot hears every round's broadcast), or from a
+            // neighbour after the rounds had ended without it.
+            if tick.links_in.contains(&arrival.owner) {
+                stats.wrong_step += 1;
+            } else {
+                stats.link_down += 1;
+            }
             continue;
         }
         let on_time = match clock {

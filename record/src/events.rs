@@ -3,7 +3,7 @@
 //! the file in one write, as soon as it is recorded.
 
 use std::fs::File;
-use std::io::Write;
+use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
@@ -14,6 +14,8 @@ use crate::error::{at, ReadError, RecordError};
 pub(crate) struct EventFile {
     path: PathBuf,
     file: File,
+    /// Bytes on disk, to cut a torn line back to.
+    written: u64,
 }
 
 /// The line of one event: `{"step", "event"}` and the fields of `fields`
@@ -30,13 +32,20 @@ impl EventFile {
     pub(crate) fn create(dir: &Path) -> Result<Self, RecordError> {
         let path = dir.join("events.jsonl");
         let file = crate::folder::create_new(&path).map_err(at(&path))?;
-        Ok(Self { path, file })
+        Ok(Self { path, file, written: 0 })
     }
 
     /// Events are rare and matter most when something is going wrong, so
     /// each is written at once.
     pub(crate) fn write(&mut self, event: &Value) -> Result<(), RecordError> {
-        self.file.write_all(format!("{event}\n").as_bytes()).map_err(at(&self.path))
+        let line = format!("{event}\n");
+        if let Err(e) = self.file.write_all(line.as_bytes()) {
+            // A torn line is cut off again (shrinking needs no space).
+            let _ = self.file.set_len(self.written).and_then(|()| self.file.seek(SeekFrom::Start(self.written)));
+            return Err(RecordError { path: self.path.clone(), source: e });
+        }
+        self.written += line.len() as u64;
+        Ok(())
     }
 }
 

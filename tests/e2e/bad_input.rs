@@ -92,3 +92,16 @@ fn injected_garbage_and_foreign_messages_are_dropped_and_counted() {
     assert_eq!(json(&out.join("summary.json"))["steps_completed"], 40);
     assert_eq!(estimates(&out).len(), 40 * 7);
 }
+
+/// `--rate` has the config's bounds and the rate used is in `run.json`.
+#[test]
+fn rate_override_is_checked_and_recorded() {
+    let out = out_dir("rate_override");
+    let cfg = config("ring6-static-bearing.toml");
+    let refused = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--rate", "0"]).output().unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("rate"), "{}", String::from_utf8_lossy(&refused.stderr));
+    assert!(!out.join("run.json").exists(), "nothing starts");
+    run("ring6-static-bearing.toml", &out, &["--rate", "200", "--steps", "3"]);
+    assert_eq!(json(&out.join("run.json"))["rate"], 200.0);
+}

@@ -59,7 +59,13 @@ fn dbfs_match_cf_and_beat_consensus_over_ten_trials() {
 
     let mut f = Finals { error: BTreeMap::new(), entropy: BTreeMap::new(), bytes: BTreeMap::new() };
     for t in 0..TRIALS {
-        read_trial(&out.join(format!("trial-{t:03}")), &mut f);
+        let trial = out.join(format!("trial-{t:03}"));
+        read_trial(&trial, &mut f);
+        // Round messages of non-neighbours are links down, not rejections:
+        // a clean run rejects nothing (it counted 1,783 in three trials).
+        let messages = &json(&trial.join("summary.json"))["messages"];
+        assert_eq!(messages["rejected"], 0, "trial {t}: {messages}");
+        assert!(events(&trial).iter().all(|e| e["event"] != "messages_rejected"), "trial {t}");
     }
     assert!(f.error.values().all(|v| v.len() == TRIALS), "an agent missed a trial's last step");
     let of = |map: &BTreeMap<(String, String), Vec<f64>>, est: &str| -> Vec<(String, f64)> {

@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use orchestrator::run::{default_out, run, Ending, RunOptions, EXIT_STOPPED};
 use orchestrator::scenario::Scenario;
 use orchestrator::trials::{self, TrialsOptions};
@@ -36,12 +36,9 @@ pub struct Args {
 
 /// The exit status is the run's [`Ending`] (README, "Exit status").
 pub fn main(args: &Args) -> Result<ExitCode> {
-    let scenario = orchestrator::config::load_with(&args.config, args.seed, args.steps)?;
-    if let Some(rate) = args.rate {
-        if !(rate > 0.0 && rate.is_finite()) {
-            bail!("--rate must be a positive number of steps per second, got {rate}");
-        }
-    }
+    // `--rate` is checked with the config's own bounds, and recorded.
+    let overrides = orchestrator::config::Overrides { seed: args.seed, steps: args.steps, rate: args.rate };
+    let scenario = orchestrator::config::load_overridden(&args.config, &overrides)?;
     let out = args.out.clone().unwrap_or_else(|| default_out(&scenario));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

@@ -118,6 +118,9 @@ pub struct ClockOutcome {
     pub bus: Bus,
     pub inputs: Receiver<ClockInput>,
     pub stopped_early: bool,
+    /// Why the record could not be written, if it could not: the run
+    /// stopped at that step.
+    pub record_failed: Option<RecordError>,
 }
 
 /// Transport capacities for a scenario: big enough for a report carrying
@@ -235,28 +238,51 @@ impl<'a, 'o> Clock<'a, 'o> {
     pub fn run(mut self) -> Result<ClockOutcome, ClockError> {
         self.pacer.started = Instant::now();
         let mut previous = LinkSet::new(self.scenario.n_robots());
+        let mut completed = 0;
+        let mut record_failed = None;
         for k in 1..=self.scenario.steps {
-            self.drain_inputs()?;
-            self.wait_while_paused()?;
-            if self.stop || (self.roster.live().is_empty() && !self.roster.any_starting()) {
-                break;
+            match self.one_step(k, &mut previous) {
+                Ok(true) => completed = k,
+                Ok(false) => break,
+                // The record cannot be written (a full disk): stop as on
+                // Ctrl-C, so the agents are told and nothing is left behind.
+                Err(ClockError::Record(e)) => {
+                    warn!(step = k, "the record cannot be written, stopping: {e}");
+                    record_failed = Some(e);
+                    self.stop = true;
+                    break;
+                }
+                Err(e) => return Err(e),
             }
-            self.step = k;
-            self.start_pending_restarts(k);
-            let links = self.begin_step(k)?;
-            let reports = self.exchange(k, &previous, &links)?;
-            self.finish_step(k, &reports, &links)?;
-            previous = links;
-            self.pace(k)?;
         }
-        self.shutdown()?;
+        if let Err(e) = self.shutdown() {
+            record_failed.get_or_insert(e);
+        }
         Ok(ClockOutcome {
-            steps_completed: self.step,
+            steps_completed: completed,
             record: self.record,
             bus: self.bus,
             inputs: self.inputs,
             stopped_early: self.stop,
+            record_failed,
         })
+    }
+
+    /// Step `k`, or `false` when the run is to stop before it.
+    fn one_step(&mut self, k: Step, previous: &mut LinkSet) -> Result<bool, ClockError> {
+        self.drain_inputs()?;
+        self.wait_while_paused()?;
+        if self.stop || (self.roster.live().is_empty() && !self.roster.any_starting()) {
+            return Ok(false);
+        }
+        self.step = k;
+        self.start_pending_restarts(k);
+        let links = self.begin_step(k)?;
+        let reports = self.exchange(k, previous, &links)?;
+        self.finish_step(k, &reports, &links)?;
+        *previous = links;
+        self.pace(k)?;
+        Ok(true)
     }
 
     /// Collects step `k`'s reports from the agents ticked, until all are
@@ -314,14 +340,13 @@ impl<'a, 'o> Clock<'a, 'o> {
         Ok(())
     }
 
-    /// Tells every live agent to finish.
-    fn shutdown(&mut self) -> Result<(), ClockError> {
+    /// Tells every live agent to finish, then flushes the record.
+    fn shutdown(&mut self) -> Result<(), RecordError> {
         let header = protocol::Header { swarm: self.swarm, sender: protocol::Header::ORCHESTRATOR, step: self.step };
         let bytes = protocol::encode(&protocol::orchestrator_to_agent::Command::Shutdown(header));
         for i in self.roster.live() {
             let _ = self.bus.command(id(i), &bytes);
         }
-        self.record.flush_step()?;
-        Ok(())
+        self.record.flush_step()
     }
 }
