@@ -137,6 +137,15 @@ struct ClockEnd {
     stopped_early: bool,
     /// `summary.json` as written.
     summary: Value,
+    /// The first write to the record that failed, if one did.
+    record_failed: Option<RecordError>,
+}
+
+/// Keeps the first record error of several best-effort writes.
+fn keep(failed: &mut Option<RecordError>, written: Result<(), RecordError>) {
+    if let Err(e) = written {
+        failed.get_or_insert(e);
+    }
 }
 
 /// Runs `scenario` to the end (or until Ctrl-C, SIGINT, SIGTERM or SIGHUP)
@@ -210,15 +219,19 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             // (a Ctrl-C in the terminal reaches the agents too), or with
             // every step done (then nothing stopped early).
             let mut late_stop = false;
+            // After a failed write (a full disk) the rest is best effort:
+            // the agents and the shared memory are cleaned up whatever the
+            // record can still take.
+            let mut failed = outcome.record_failed.take();
             while let Ok(event) = outcome.inputs.try_recv() {
                 late_stop |= matches!(event, ClockInput::Stop);
-                run_loop::record_lifecycle(&mut outcome.record, &mut [&mut score], outcome.steps_completed, true, event)?;
+                keep(&mut failed, run_loop::record_lifecycle(&mut outcome.record, &mut [&mut score], outcome.steps_completed, true, event));
             }
             let stopped_early =
                 outcome.stopped_early || (late_stop && outcome.steps_completed < scenario.steps);
             let cleaned = outcome.bus.cleanup_dead();
             if cleaned > 0 {
-                outcome.record.event(outcome.steps_completed, "stale_nodes_removed", json!({ "count": cleaned }))?;
+                keep(&mut failed, outcome.record.event(outcome.steps_completed, "stale_nodes_removed", json!({ "count": cleaned })));
             }
             drop(outcome.bus);
             let leftovers = transport::clean::remove_run(swarm);
@@ -227,17 +240,24 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             }
             let wall = started.elapsed().as_secs_f64();
             let mut summary = score.summary(outcome.steps_completed, wall);
+            let incomplete = failed.as_ref().map(|e| e.to_string());
             if let Value::Object(keys) = &mut summary {
-                keys.entry("stopped_early").or_insert(Value::Bool(stopped_early));
+                keys.entry("stopped_early").or_insert(Value::Bool(stopped_early || incomplete.is_some()));
+                keys.insert("record_incomplete".into(), incomplete.clone().map_or(Value::Bool(false), Value::String));
             }
-            outcome.record.write_json("summary.json", &summary)?;
-            outcome.record.flush_step()?;
+            if let Some(reason) = &incomplete {
+                keep(&mut failed, outcome.record.event(outcome.steps_completed, "record_incomplete", json!({ "reason": reason })));
+                keep(&mut failed, outcome.record.flush_step());
+            }
+            keep(&mut failed, outcome.record.write_json("summary.json", &summary));
+            keep(&mut failed, outcome.record.flush_step());
             Ok(ClockEnd {
                 steps_completed: outcome.steps_completed,
                 table: score.table(),
                 agents_lost: score.agents_lost().len(),
                 stopped_early,
                 summary,
+                record_failed: failed,
             })
         })
         .map_err(|e| RunError::Thread(e.to_string()))?;
@@ -308,6 +328,10 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     drop(life_tx);
     let _ = reaped_tx.send(());
     let end = joined.await?;
+    // The run stopped cleanly, but its record is incomplete: an error.
+    if let Some(e) = end.record_failed {
+        return Err(RunError::Record(e));
+    }
     if end.steps_completed == 0 && !end.stopped_early {
         return Err(RunError::NoAgents(log_dir));
     }

@@ -29,6 +29,7 @@ pub mod plan_paths;
 pub mod planning;
 pub mod plans;
 pub mod read;
+mod reserve;
 pub mod robots;
 pub mod run_info;
 pub mod summary;
@@ -69,6 +70,7 @@ pub struct Record {
     measurements: CsvFile<measurements::Row>,
     estimates: CsvFile<estimates::Row>,
     events: EventFile,
+    reserve: reserve::Reserve,
     /// `pdf/`, opened once: each estimator's folder is made from it.
     pdf: Dir,
     /// The claimed folder, its lock held as long as the record lives
@@ -93,6 +95,7 @@ impl Record {
             measurements: CsvFile::create(&dir, "measurements.csv", measurements::HEADER)?,
             estimates: CsvFile::create(&dir, "estimates.csv", estimates::HEADER)?,
             events: EventFile::create(&dir)?,
+            reserve: reserve::Reserve::create(&dir),
             dir,
             pdf,
             folder,
@@ -105,7 +108,8 @@ impl Record {
 
     pub fn write_json(&self, name: &str, value: &serde_json::Value) -> Result<(), RecordError> {
         let text = serde_json::to_string_pretty(value).unwrap_or_default() + "\n";
-        write_aside(self.folder.dir(), &self.dir, name, text.as_bytes())
+        let written = write_aside(self.folder.dir(), &self.dir, name, text.as_bytes());
+        self.on_failure(written)
     }
 
     pub fn truth(&mut self, step: u32, target: usize, p: Vec2) -> Result<(), RecordError> {
@@ -140,7 +144,17 @@ impl Record {
 
     /// Appends one event: `kind` plus the fields of `fields` (an object).
     pub fn event(&mut self, step: u32, kind: &str, fields: serde_json::Value) -> Result<(), RecordError> {
-        self.events.write(&events::line(step, kind, fields))
+        let written = self.events.write(&events::line(step, kind, fields));
+        self.on_failure(written)
+    }
+
+    /// A write failed (a full disk, most likely): frees the reserve, so
+    /// that what the run writes next (why it stopped) has room.
+    fn on_failure(&self, written: Result<(), RecordError>) -> Result<(), RecordError> {
+        if written.is_err() {
+            self.reserve.release();
+        }
+        written
     }
 
     /// `pdf/<estimator>/a<agent>_t<target>_k<step>.npy`.
@@ -151,21 +165,25 @@ impl Record {
             let e = std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a plain estimator name");
             return Err(at(&path)(e));
         }
-        self.pdf.make_dir(OsStr::new(estimator)).map_err(at(&path)).and_then(|dir| {
+        let written = self.pdf.make_dir(OsStr::new(estimator)).map_err(at(&path)).and_then(|dir| {
             let name = npy::file_name(agent, target, step);
             let mut bytes = Vec::new();
             npy::write(&mut bytes, grid.ny as usize, grid.nx as usize, mass).map_err(at(&path.join(&name)))?;
             write_aside(&dir, &path, &name, &bytes)
-        })
+        });
+        self.on_failure(written)
     }
 
     /// Ends a step: everything written so far reaches the files.
     pub fn flush_step(&mut self) -> Result<(), RecordError> {
-        self.truth.flush()?;
-        self.robots.flush()?;
-        self.topology.flush()?;
-        self.measurements.flush()?;
-        self.estimates.flush()
+        let written = (|| {
+            self.truth.flush()?;
+            self.robots.flush()?;
+            self.topology.flush()?;
+            self.measurements.flush()?;
+            self.estimates.flush()
+        })();
+        self.on_failure(written)
     }
 }
 

@@ -1,5 +1,5 @@
 //! A six-agent run on a shipped config: real processes, the full record of
-//! RECORD.md, and estimates that found the target.
+//! docs/RECORD.md, and estimates that found the target.
 
 use std::collections::BTreeSet;
 
