@@ -200,8 +200,9 @@ fn symbolic_links_are_refused_or_replaced_never_followed() {
     run(CONFIG, &record, &["--steps", "5"]);
     std::fs::remove_file(record.join("estimates.csv")).unwrap();
     symlink(&target, record.join("estimates.csv")).unwrap();
-    symlink(&target_dir, record.join("pdf/cf")).unwrap();
-    symlink(&target_dir, record.join("logs/agent-0.log")).unwrap();
+    symlink(&target_dir, record.join("pdf/planted")).unwrap();
+    std::fs::remove_file(record.join("logs/agent-0.log")).unwrap();
+    symlink(&target, record.join("logs/agent-0.log")).unwrap();
     run(CONFIG, &record, &["--steps", "5", "--replace"]);
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious\n");
     assert!(names(&target_dir).is_empty(), "written through a planted link");
