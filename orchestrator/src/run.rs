@@ -34,6 +34,10 @@ pub struct RunOptions {
     /// Steps per second at most; `None` runs as fast as lockstep allows.
     pub rate: Option<f64>,
     pub progress: bool,
+    /// Delete the record `out` holds before writing this one (`--replace`);
+    /// without it a folder that is not empty is refused (RECORD.md, "The
+    /// folder").
+    pub replace: bool,
 }
 
 pub struct RunOutcome {
@@ -158,7 +162,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     crate::fds::raise_for(n).map_err(RunError::FdLimit)?;
     let program = AgentProgram::locate()?;
     let dir = opts.out.clone();
-    let record = Record::create(&dir, record::Existing::Refuse)?;
+    let record = Record::create(&dir, record::Existing::replace_if(opts.replace))?;
     let log_dir = dir.join("logs");
     std::fs::create_dir_all(&log_dir).map_err(|source| RecordError { path: log_dir.clone(), source })?;
     record.write_json("run.json", &run_json(&scenario, swarm, &program, &[]))?;

@@ -141,6 +141,9 @@ pub struct TrialsOptions {
     pub rate: Option<f64>,
     /// A progress bar per trial.
     pub progress: bool,
+    /// Delete the record (trials or a single run's) the folder holds
+    /// before the first trial (`--replace`).
+    pub replace: bool,
 }
 
 /// What the trials did.
@@ -167,7 +170,7 @@ pub async fn run_trials(
 ) -> Result<TrialsOutcome, TrialError> {
     // The folder as a whole is claimed as a single run's is (RECORD.md,
     // "The folder"): each trial then makes its own inside it.
-    let _folder = record::Folder::claim(out, record::Existing::Refuse)?;
+    let _folder = record::Folder::claim(out, record::Existing::replace_if(opts.replace))?;
     let total = u32::try_from(trials.len()).unwrap_or(u32::MAX);
     let mut ran = Vec::with_capacity(trials.len());
     let mut stopped_early = false;
@@ -178,8 +181,9 @@ pub async fn run_trials(
             dir: trial_dir_name(trial.index),
             seed: trial.scenario.seed,
         };
+        // The folder was emptied above: nothing for a trial to replace.
         let run_opts =
-            RunOptions { out: trial.dir.clone(), rate: opts.rate, progress: opts.progress };
+            RunOptions { out: trial.dir.clone(), rate: opts.rate, progress: opts.progress, replace: false };
         let outcome = run(trial.scenario, run_opts)
             .await
             .map_err(|source| TrialError::Run { trial: trial.index, source })?;
