@@ -3,6 +3,7 @@
 //! exit to the clock, whenever and however it happens.
 
 use std::collections::BTreeMap;
+use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::mpsc::Sender;
@@ -158,7 +159,14 @@ impl Supervisor {
         events: Sender<ClockInput>,
     ) -> Result<u32, SpawnError> {
         let log_path = log_dir.join(format!("agent-{agent}.log"));
-        let log = std::fs::File::create(&log_path).map_err(|source| SpawnError::Log { path: log_path.clone(), source })?;
+        // Appended, so a restart keeps its predecessor's last words; never
+        // through a link planted in the record's folder.
+        let log = std::fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(&log_path)
+            .map_err(|source| SpawnError::Log { path: log_path.clone(), source })?;
         let mut cmd = Command::new(&program.path);
         cmd.args(&program.args)
             .arg0("agent")

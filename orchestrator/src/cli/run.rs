@@ -32,6 +32,11 @@ pub struct Args {
     /// OUT/trial-000/ ...; then write OUT/aggregate.csv and aggregate.json.
     #[arg(long, value_name = "N")]
     pub trials: Option<u32>,
+    /// Delete the record OUT holds (a previous run's or trials') before
+    /// writing this one; without it, an OUT that is not empty is refused.
+    /// A folder that holds no record is never deleted.
+    #[arg(long)]
+    pub replace: bool,
 }
 
 /// The exit status is the run's [`Ending`] (README, "Exit status").
@@ -46,13 +51,13 @@ pub fn main(args: &Args) -> Result<ExitCode> {
         .build()
         .context("starting the async runtime")?;
     if let Some(trials) = args.trials {
-        return main_trials(scenario, out, trials, args.rate, &runtime);
+        return main_trials(scenario, out, trials, args.rate, args.replace, &runtime);
     }
     let n = scenario.n_robots();
     eprintln!("swarm: running {} with {n} agents into {}", scenario.name, out.display());
     let outcome = runtime.block_on(run(
         scenario,
-        RunOptions { out, rate: args.rate, progress: std::io::stderr().is_terminal() },
+        RunOptions { out, rate: args.rate, progress: std::io::stderr().is_terminal(), replace: args.replace },
     ))?;
     println!("{}", outcome.table);
     println!(
@@ -76,10 +81,11 @@ fn main_trials(
     out: PathBuf,
     trials: u32,
     rate: Option<f64>,
+    replace: bool,
     runtime: &tokio::runtime::Runtime,
 ) -> Result<ExitCode> {
     let plan = trials::plan(&scenario, &out, trials).context("cannot set up the trials")?;
-    let opts = TrialsOptions { rate, progress: std::io::stderr().is_terminal() };
+    let opts = TrialsOptions { rate, progress: std::io::stderr().is_terminal(), replace };
     let n = scenario.n_robots();
     eprintln!("swarm: {trials} trials of {} with {n} agents into {}", scenario.name, out.display());
     let outcome = runtime.block_on(trials::run_trials(&scenario, &out, plan, &opts, |t, total| {

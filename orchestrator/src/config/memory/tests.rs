@@ -1,5 +1,6 @@
 use std::path::Path;
 
+use super::machine::{cgroup_room, mem_available, GIB};
 use super::*;
 use crate::config::parse;
 
