@@ -23,6 +23,7 @@ use protocol::{AgentId, Pose, Step, TargetId};
 
 use super::chain::{Chain, Plan};
 use super::error::{BuildError, StepError};
+use super::team::check_team;
 use super::fifo::FifoBuffer;
 pub use super::fifo_outcome::{FifoLosses, FifoOutcome, Incoming};
 use super::intake::Fusable;
@@ -30,7 +31,6 @@ use super::replay::observations;
 use crate::filter::bayes::predict_update;
 use super::track_list::TrackList;
 use crate::filter::{BayesFilter, Grid, GridFilter, Pdf};
-use crate::sensor::validate;
 
 /// How many of the latest times keep their PDFs between steps by default
 /// ([`FifoDbf::set_replay_depth`]): enough for the times that still take
@@ -107,27 +107,12 @@ impl<F: BayesFilter> FifoDbf<F> {
         first_step: Step,
         params: &F::Params,
     ) -> Result<FifoDbf<F>, BuildError> {
-        let n = sensors.len();
-        if n == 0 {
-            return Err(BuildError::NoAgents);
-        }
-        if n > usize::from(AgentId::MAX) {
-            return Err(BuildError::TooManyAgents(n));
-        }
-        if targets.len() > usize::from(TargetId::MAX) + 1 {
-            return Err(BuildError::TooManyTargets(targets.len()));
-        }
-        if usize::from(own) >= n {
-            return Err(BuildError::OwnOutOfRange { own, n });
-        }
+        let n = check_team(own, &sensors, targets.len())?;
         if options.window == Some(0) {
             return Err(BuildError::ZeroWindow);
         }
         if first_step == 0 {
             return Err(BuildError::FirstStep);
-        }
-        for (agent, s) in sensors.iter().enumerate() {
-            validate(s).map_err(|source| BuildError::Sensor { agent, source })?;
         }
         let filters = targets
             .iter()

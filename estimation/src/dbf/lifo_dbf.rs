@@ -17,13 +17,13 @@ use protocol::sensor::SensorSpec;
 use protocol::{AgentId, Step, TargetId};
 
 use super::error::{BuildError, StepError};
+use super::team::check_team;
 use super::history::History;
 use super::intake::Fusable;
 use super::lifo::LifoBuffer;
 use super::replay::{observations, Track};
 use crate::filter::bayes::predict_update;
 use crate::filter::{BayesFilter, Grid, GridFilter, Pdf};
-use crate::sensor::validate;
 
 /// Pairs that will never be part of this robot's estimate. LIFO loses
 /// pairs under switching topologies; that is a result to show (ALGORITHMS.md section 3).
@@ -103,22 +103,7 @@ impl<F: BayesFilter> LifoDbf<F> {
         targets: Vec<TargetModel>,
         params: &F::Params,
     ) -> Result<LifoDbf<F>, BuildError> {
-        let n = sensors.len();
-        if n == 0 {
-            return Err(BuildError::NoAgents);
-        }
-        if n > usize::from(AgentId::MAX) {
-            return Err(BuildError::TooManyAgents(n));
-        }
-        if targets.len() > usize::from(TargetId::MAX) + 1 {
-            return Err(BuildError::TooManyTargets(targets.len()));
-        }
-        if usize::from(own) >= n {
-            return Err(BuildError::OwnOutOfRange { own, n });
-        }
-        for (agent, s) in sensors.iter().enumerate() {
-            validate(s).map_err(|source| BuildError::Sensor { agent, source })?;
-        }
+        let n = check_team(own, &sensors, targets.len())?;
         let tracks = targets
             .iter()
             .enumerate()

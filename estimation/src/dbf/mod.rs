@@ -24,6 +24,7 @@ mod intake;
 pub mod lifo;
 pub mod lifo_dbf;
 mod replay;
+mod team;
 pub mod track_list;
 
 #[cfg(test)]
