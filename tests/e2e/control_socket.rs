@@ -246,7 +246,10 @@ fn the_socket_is_private_whatever_the_umask() {
     let out = bounded(cmd, Duration::from_secs(20)).unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "another user's kill was accepted: {}", String::from_utf8_lossy(&out.stdout));
-    assert!(stderr.contains("uid 65534"), "the refusal does not say who: {stderr}");
+    // Refused by the peer check (which names the uid), or before it by the
+    // file system, when a folder above the run (a private temp dir, as a
+    // clone in `mktemp -d`) is closed to that user.
+    assert!(stderr.contains("uid 65534") || stderr.contains("Permission denied"), "not refused for who it is: {stderr}");
     std::thread::sleep(Duration::from_millis(500));
     assert!(live.status(Duration::from_secs(20)).contains("live agents: [0, 1]"), "agent 0 was killed");
 }
