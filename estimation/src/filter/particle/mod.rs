@@ -145,7 +145,7 @@ impl BayesFilter for ParticleFilter {
             uniform = Pdf::uniform(grid);
             uniform.as_slice()
         };
-        let centres = resample::systematic(grid.centers(), masses, n, &mut rng);
+        let centres = resample::stratified(grid.centers(), masses, n, &mut rng);
         let (dx, dy) = (grid.dx(), grid.dy());
         let positions = centres
             .into_iter()

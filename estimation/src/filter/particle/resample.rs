@@ -86,16 +86,44 @@ pub(super) fn systematic<T: Copy>(
     n: usize,
     rng: &mut StdRng,
 ) -> Vec<T> {
+    let u0: f64 = rng.random::<f64>();
+    by_strata(items, weights, n, |_| u0)
+}
+
+/// Stratified sampling: like [`systematic`], but each of the `n` strata
+/// of the cumulative weight draws its own uniform. For the prior: the
+/// cells are in row-major order, so one common offset puts every draw at
+/// the same place within its stratum, and with fewer particles than cells
+/// the draws fall on a lattice of columns (4,000 particles on 100 x 100
+/// cells left 60 columns empty). Independent offsets break that lattice
+/// and keep the stratification.
+pub(super) fn stratified<T: Copy>(
+    items: &[T],
+    weights: &[f64],
+    n: usize,
+    rng: &mut StdRng,
+) -> Vec<T> {
+    by_strata(items, weights, n, |_| rng.random::<f64>())
+}
+
+/// Draw `j` of `n` at `(offset(j) + j) / n` of the cumulative weight, each
+/// offset in `[0, 1)`, so the draws are in increasing order and one pass
+/// over the items finds them all.
+fn by_strata<T: Copy>(
+    items: &[T],
+    weights: &[f64],
+    n: usize,
+    mut offset: impl FnMut(usize) -> f64,
+) -> Vec<T> {
     let Some(last) = weights.iter().take(items.len()).rposition(|&w| w > 0.0) else {
         return Vec::new();
     };
     let total: f64 = weights[..=last].iter().sum();
     let spacing = total / n as f64;
-    let u0: f64 = rng.random::<f64>();
     let mut out = Vec::with_capacity(n);
     let (mut i, mut cumulative) = (0, weights[0]);
     for j in 0..n {
-        let u = (u0 + j as f64) * spacing;
+        let u = (offset(j) + j as f64) * spacing;
         // Stop at the first item whose cumulative weight passes `u`; the
         // bound on `last` covers rounding of the total at the far end.
         while cumulative <= u && i < last {

@@ -86,15 +86,29 @@ fn the_uniform_prior_covers_the_field_evenly() {
     assert_invariants(&set, &g);
     let mu = set.mean();
     let c = set.covariance();
-    // Uniform on [0, 100]: mean 50, variance 100^2 / 12 = 833. Systematic
-    // sampling over the cells is a stratified sample: far tighter than the
-    // 1/sqrt(N) of independent draws (0.5 m on the mean, 2 % on the
-    // variance), so 0.5 m and 2 % are loose bounds.
+    // Uniform on [0, 100]: mean 50, variance 100^2 / 12 = 833. Stratified
+    // sampling over the cells is far tighter than the 1/sqrt(N) of
+    // independent draws (0.5 m on the mean, 2 % on the variance), so 0.5 m
+    // and 2 % are loose bounds.
     assert!((mu.x - 50.0).abs() < 0.5 && (mu.y - 50.0).abs() < 0.5, "{mu:?}");
     assert!((c[0] / 833.33 - 1.0).abs() < 0.02 && (c[3] / 833.33 - 1.0).abs() < 0.02, "{c:?}");
     assert!(c[1].abs() < 0.02 * 833.33);
-    // 4000 particles in 10^4 cells, at most one per cell by construction.
-    assert_eq!(set.occupied_cells(), 4000);
+    // No lattice: every column and every row holds particles, about 40
+    // each (a common offset left 60 of the 100 columns empty).
+    let (mut columns, mut rows) = ([0usize; 100], [0usize; 100]);
+    for p in set.positions() {
+        let cell = g.cell_of(*p).expect("inside");
+        columns[cell % 100] += 1;
+        rows[cell / 100] += 1;
+    }
+    for counts in [columns, rows] {
+        let (lo, hi) = (counts.iter().min(), counts.iter().max());
+        assert!(lo >= Some(&20) && hi <= Some(&60), "per line {lo:?}..{hi:?}");
+    }
+    // One particle per stratum of 2.5 cells: neighbouring strata share a
+    // cell now and then, so most but not all particles have a cell of
+    // their own.
+    assert!(set.occupied_cells() > 3000, "{}", set.occupied_cells());
 }
 
 #[test]
