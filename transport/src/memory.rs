@@ -1,5 +1,9 @@
-//! An in-process transport: agents as threads (or plain objects) of one test,
-//! exchanging the same bytes the iceoryx2 transport would carry.
+//! An in-process transport: agents as threads (or plain objects) of one
+//! process, exchanging the same bytes the iceoryx2 transport would carry.
+//! Tests use the whole hub; `swarm run --transport memory` uses it for the
+//! peers only, with the orchestrator over iceoryx2 ([`hosted`]).
+
+pub mod hosted;
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
