@@ -6,8 +6,10 @@
 //! consensus rounds of estimators that have them; `mission` runs a planner
 //! on the robot's own belief every step. What a robot believes is the
 //! `estimation` crate's, how it plans is `planning`'s, how bytes move is
-//! `transport`'s.
+//! `transport`'s. `host` runs every robot of a swarm as threads of one
+//! process (`swarm run --transport memory`).
 
+pub mod host;
 pub mod inbox;
 pub mod mission;
 pub mod process;

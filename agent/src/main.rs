@@ -1,5 +1,6 @@
-//! `agent`: one robot of a swarm, as its own process. Started by `swarm`,
-//! which writes the robot's spec to its stdin; not meant to be run by hand.
+//! `agent`: one robot of a swarm, as its own process; or, with `--host`,
+//! every robot of the swarm as threads of this one. Started by `swarm`,
+//! which writes the spec(s) to its stdin; not meant to be run by hand.
 
 use clap::Parser;
 
@@ -7,9 +8,18 @@ use clap::Parser;
 /// Reads its spec (protocol-encoded) from stdin; started by `swarm run`.
 #[derive(Parser)]
 #[command(version)]
-struct Cli {}
+struct Cli {
+    /// Run every robot of the swarm as a thread of this process, the peers
+    /// talking in memory (`swarm run --transport memory`); stdin holds one
+    /// length-prefixed spec per robot.
+    #[arg(long = agent::host::HOST_FLAG)]
+    host: bool,
+}
 
 fn main() -> std::process::ExitCode {
-    let _ = Cli::parse();
-    agent::process::main()
+    if Cli::parse().host {
+        agent::host::main()
+    } else {
+        agent::process::main()
+    }
 }

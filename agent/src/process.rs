@@ -51,7 +51,7 @@ pub fn main_with<T: Transport>(wrap: impl FnOnce(&AgentSpec, IoxPorts) -> T) -> 
 /// The orchestrator died before this agent got going.
 #[derive(Debug, thiserror::Error)]
 #[error("orchestrator {orchestrator} is gone (the parent is now {parent})")]
-struct OrchestratorGone {
+pub(crate) struct OrchestratorGone {
     orchestrator: u32,
     parent: u32,
 }
@@ -62,7 +62,7 @@ struct OrchestratorGone {
 /// then checks that the orchestrator named in [`ORCHESTRATOR_PID_VAR`]
 /// still lives: had it died before the request, the signal never comes.
 /// Without the variable (started by hand or a test) nothing is checked.
-fn tie_to_parent() -> Result<(), OrchestratorGone> {
+pub(crate) fn tie_to_parent() -> Result<(), OrchestratorGone> {
     // SAFETY: prctl with PR_SET_PDEATHSIG takes a signal number and
     // touches no memory of ours. A failure leaves the check below.
     let _ = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) };
