@@ -19,7 +19,7 @@ use crate::control::server::Server;
 use record::planning::PlanRecord;
 use record::{Record, RecordError};
 use crate::scenario::Scenario;
-use crate::supervise::{AgentProgram, ClockInput, SpawnError, Supervisor, SupervisorRequest};
+use crate::supervise::{AgentProgram, ClockInput, SpawnError, Supervisor, SupervisorRequest, TransportKind};
 
 #[path = "run_ending.rs"]
 mod ending;
@@ -38,6 +38,9 @@ pub struct RunOptions {
     /// without it a folder that is not empty is refused (RECORD.md, "The
     /// folder").
     pub replace: bool,
+    /// A process per robot over iceoryx2, or every robot in one host
+    /// process talking in memory (`--transport`).
+    pub transport: TransportKind,
 }
 
 pub struct RunOutcome {
@@ -87,16 +90,23 @@ pub enum RunError {
     Thread(String),
     #[error("no agent got to step 1; their logs are in {0}")]
     NoAgents(PathBuf),
+    /// The scenario asks for what the transport cannot do.
+    #[error("refused: {0}")]
+    Refused(String),
 }
 
 /// A swarm id that no other run on this machine will have: it names every
 /// shared-memory resource of the run. Wall clock and pid are fine here;
-/// nothing in the run's logic depends on the id.
+/// nothing in the run's logic depends on the id. The counter keeps the
+/// runs of one process apart (`--trials --jobs`) even within one tick of
+/// a coarse clock.
 pub fn new_swarm_id() -> SwarmId {
+    static RUNS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let run = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
-    let mut z = nanos ^ (u64::from(std::process::id()) << 32);
+    let mut z = nanos.wrapping_add(run.wrapping_mul(0x9e37_79b9_7f4a_7c15)) ^ (u64::from(std::process::id()) << 32);
     // splitmix64 finaliser: neighbouring inputs give unrelated ids.
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
@@ -104,12 +114,13 @@ pub fn new_swarm_id() -> SwarmId {
 }
 
 /// `run.json`: the scenario as `record::RunInfo`, with the provenance.
-fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &[u32]) -> Value {
+fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &[u32], transport: TransportKind) -> Value {
     let provenance = record::run_info::Provenance {
         version: env!("CARGO_PKG_VERSION"),
         swarm_id: swarm.to_string(),
         agent_program: program.path.display().to_string(),
         pids,
+        transport: transport.name(),
     };
     match record::RunInfo::of_scenario(scenario.record_json(), provenance) {
         Ok(info) => info.to_json(),
@@ -152,9 +163,29 @@ fn keep(failed: &mut Option<RecordError>, written: Result<(), RecordError>) {
     }
 }
 
+/// What in `scenario` needs a process per robot, refused with the reason
+/// when the transport has none (`--transport memory`).
+pub fn check_transport(scenario: &Scenario, transport: TransportKind) -> Result<(), RunError> {
+    use protocol::control::Action;
+    let scheduled = scenario.actions.iter().find_map(|a| match a.action {
+        Action::Kill { agent } => Some(format!("the scheduled kill of agent {agent} at step {}", a.at)),
+        Action::Restart { agent } => Some(format!("the scheduled restart of agent {agent} at step {}", a.at)),
+        _ => None,
+    });
+    let program = scenario.supervision.programs.iter().position(Option::is_some).map(|i| format!("robots[{i}].program"));
+    let restart = matches!(scenario.supervision.restart, crate::supervise::RestartPolicy::OnFailure { .. })
+        .then(|| "supervision.restart = \"on-failure\"".to_owned());
+    match scheduled.or(program).or(restart).and_then(|what| transport.refuses(&what)) {
+        Some(reason) => Err(RunError::Refused(reason)),
+        None => Ok(()),
+    }
+}
+
 /// Runs `scenario` to the end (or until Ctrl-C, SIGINT, SIGTERM or SIGHUP)
 /// and records it in `opts.out`.
 pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, RunError> {
+    let transport = opts.transport;
+    check_transport(&scenario, transport)?;
     let mut signals = StopSignals::listen();
     let swarm = new_swarm_id();
     let n = scenario.n_robots();
@@ -165,7 +196,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let record = Record::create(&dir, record::Existing::replace_if(opts.replace))?;
     let log_dir = dir.join("logs");
     std::fs::create_dir_all(&log_dir).map_err(|source| RecordError { path: log_dir.clone(), source })?;
-    record.write_json("run.json", &run_json(&scenario, swarm, &program, &[]))?;
+    record.write_json("run.json", &run_json(&scenario, swarm, &program, &[], transport))?;
 
     let (life_tx, life_rx) = mpsc::channel::<ClockInput>();
     let (sup_tx, mut sup_rx) = tokio::sync::mpsc::unbounded_channel::<SupervisorRequest>();
@@ -196,7 +227,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             let Ok(pids) = pids_rx.recv() else {
                 return Err(RunError::Thread("the supervisor went away before the run".into()));
             };
-            record.write_json("run.json", &run_json(&scenario, swarm, &clock_program, &pids))?;
+            record.write_json("run.json", &run_json(&scenario, swarm, &clock_program, &pids, transport))?;
             let started = Instant::now();
             let mut rows = RecordRows { grid: scenario.grid };
             let mut plan_rows = (scenario.planning.is_some() || !scenario.obstacles.is_empty())
@@ -211,7 +242,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             }
             observers.push(&mut score);
             observers.push(&mut bar);
-            let parts = Parts { swarm, bus, record, inputs: life_rx, supervisor: sup_tx, period, observers };
+            let parts = Parts { swarm, bus, record, inputs: life_rx, supervisor: sup_tx, period, observers, transport };
             let mut clock = Clock::new(&scenario, parts)?;
             clock.await_ready(&pids)?;
             let mut outcome = clock.run()?;
@@ -282,16 +313,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     }
 
     let mut supervisor = Supervisor::default();
-    let mut spawned = Ok(());
-    for i in 0..n {
-        let Ok(id) = AgentId::try_from(i) else { break };
-        let spec = encode(&scenario.agent_spec(swarm, id, limits));
-        let robot_program = scenario.supervision.program(id, &program);
-        if let Err(e) = supervisor.spawn(robot_program, id, spec, &log_dir, life_tx.clone()).await {
-            spawned = Err(e);
-            break;
-        }
-    }
+    let spawned = spawn_all(&mut supervisor, &scenario, swarm, &program, &log_dir, &life_tx, transport).await;
     if let Err(e) = spawned {
         supervisor.reap_all(Duration::ZERO).await;
         drop(pids_tx);
@@ -350,6 +372,30 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
         stopped_early: end.stopped_early,
         stop_signal: stop_signal.filter(|_| end.stopped_early),
     })
+}
+
+/// Starts the robots: a process each, or one host for all of them.
+async fn spawn_all(
+    supervisor: &mut Supervisor,
+    scenario: &Scenario,
+    swarm: SwarmId,
+    program: &AgentProgram,
+    log_dir: &Path,
+    life_tx: &mpsc::Sender<ClockInput>,
+    transport: TransportKind,
+) -> Result<(), SpawnError> {
+    let limits = run_loop::limits(scenario.n_robots(), scenario);
+    let ids = (0..scenario.n_robots()).filter_map(|i| AgentId::try_from(i).ok());
+    let specs: Vec<(AgentId, Vec<u8>)> = ids.map(|id| (id, encode(&scenario.agent_spec(swarm, id, limits)))).collect();
+    if transport == TransportKind::Memory {
+        let specs: Vec<Vec<u8>> = specs.into_iter().map(|(_, spec)| spec).collect();
+        return supervisor.spawn_host(program, &specs, log_dir, life_tx.clone()).await.map(|_| ());
+    }
+    for (id, spec) in specs {
+        let robot_program = scenario.supervision.program(id, program);
+        supervisor.spawn(robot_program, id, spec, log_dir, life_tx.clone()).await?;
+    }
+    Ok(())
 }
 
 /// The default output folder: `runs/<scenario>-<unix seconds>`.

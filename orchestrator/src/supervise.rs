@@ -69,6 +69,40 @@ impl AgentProgram {
     }
 }
 
+/// How the robots' processes are laid out and how their bytes move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TransportKind {
+    /// One agent process per robot, everything over iceoryx2.
+    #[default]
+    Iox,
+    /// One agent process hosting every robot as a thread (`agent --host`):
+    /// the robots talk through memory, the host talks to `swarm` over
+    /// iceoryx2 as one agent does. Faults of one robot's process cannot be
+    /// had: there is none.
+    Memory,
+}
+
+impl TransportKind {
+    /// As `--transport` and `run.json`'s `transport` spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            TransportKind::Iox => "iox",
+            TransportKind::Memory => "memory",
+        }
+    }
+
+    /// Why `what` (a kill, a restart, a program of its own for one robot)
+    /// cannot be done with this transport, if it cannot.
+    pub fn refuses(self, what: &str) -> Option<String> {
+        (self == TransportKind::Memory).then(|| {
+            format!(
+                "{what} needs a process per robot, and with --transport memory every robot is a thread \
+                 of one agent process (run with --transport iox)"
+            )
+        })
+    }
+}
+
 /// What to do when an agent's process fails during the run (exits with a
 /// non-zero code or a signal, not on a `swarm ctl kill`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -104,7 +138,8 @@ pub enum SpawnError {
 }
 
 struct Child {
-    agent: AgentId,
+    /// The robots the process runs: one, or all of them for a host.
+    agents: Vec<AgentId>,
     pid: u32,
     kill: Option<oneshot::Sender<()>>,
     watch: JoinHandle<()>,
@@ -147,6 +182,18 @@ fn die_with_orchestrator(cmd: &mut Command) {
     }
 }
 
+/// The host's stdin (`agent --host`, agent/src/host.rs): per robot, in id
+/// order, a little-endian `u32` length and that robot's encoded spec.
+/// `swarm` does not link the agent, so the framing is written twice.
+pub fn host_specs(specs: &[Vec<u8>]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(specs.iter().map(|s| s.len() + 4).sum());
+    for spec in specs {
+        out.extend_from_slice(&u32::try_from(spec.len()).unwrap_or(u32::MAX).to_le_bytes());
+        out.extend_from_slice(spec);
+    }
+    out
+}
+
 impl Supervisor {
     /// Starts agent `agent`, writes `spec` (encoded) to its stdin, and
     /// watches it. Returns its pid.
@@ -158,7 +205,36 @@ impl Supervisor {
         log_dir: &Path,
         events: Sender<ClockInput>,
     ) -> Result<u32, SpawnError> {
-        let log_path = log_dir.join(format!("agent-{agent}.log"));
+        let log = log_dir.join(format!("agent-{agent}.log"));
+        self.start(program, &[], vec![agent], spec, &log, events).await
+    }
+
+    /// Starts one host process for every robot (`--transport memory`),
+    /// `specs` encoded in id order, its stderr in `host.log`. Its exit is
+    /// reported as the exit of every robot. Returns its pid.
+    pub async fn spawn_host(
+        &mut self,
+        program: &AgentProgram,
+        specs: &[Vec<u8>],
+        log_dir: &Path,
+        events: Sender<ClockInput>,
+    ) -> Result<u32, SpawnError> {
+        let agents: Vec<AgentId> = (0..specs.len()).filter_map(|i| AgentId::try_from(i).ok()).collect();
+        let log = log_dir.join("host.log");
+        self.start(program, &["--host"], agents, host_specs(specs), &log, events).await
+    }
+
+    async fn start(
+        &mut self,
+        program: &AgentProgram,
+        extra_args: &[&str],
+        agents: Vec<AgentId>,
+        spec: Vec<u8>,
+        log_path: &Path,
+        events: Sender<ClockInput>,
+    ) -> Result<u32, SpawnError> {
+        let agent = agents.first().copied().unwrap_or(0);
+        let log_path = log_path.to_path_buf();
         // Appended, so a restart keeps its predecessor's last words; never
         // through a link planted in the record's folder.
         let log = std::fs::OpenOptions::new()
@@ -169,6 +245,7 @@ impl Supervisor {
             .map_err(|source| SpawnError::Log { path: log_path.clone(), source })?;
         let mut cmd = Command::new(&program.path);
         cmd.args(&program.args)
+            .args(extra_args)
             .arg0("agent")
             .stdin(Stdio::piped())
             .stdout(Stdio::null())
@@ -190,6 +267,7 @@ impl Supervisor {
             // Dropping stdin closes it: the agent reads to EOF.
         }
         let (kill, killed) = oneshot::channel::<()>();
+        let serves = agents.clone();
         let watch = tokio::spawn(async move {
             let status = tokio::select! {
                 status = child.wait() => status,
@@ -205,20 +283,25 @@ impl Supervisor {
                 }
                 Err(_) => (None, None),
             };
-            let _ = events.send(ClockInput::Exited { agent, pid, code, signal });
+            // A host's robots all end with it, in id order.
+            for agent in serves {
+                let _ = events.send(ClockInput::Exited { agent, pid, code, signal });
+            }
         });
-        self.children.push(Child { agent, pid, kill: Some(kill), watch });
+        self.children.push(Child { agents, pid, kill: Some(kill), watch });
         Ok(pid)
     }
 
+    /// Per robot, in the order started, the pid of the process running it
+    /// (a host's pid once per robot it runs).
     pub fn pids(&self) -> Vec<u32> {
-        self.children.iter().map(|c| c.pid).collect()
+        self.children.iter().flat_map(|c| c.agents.iter().map(move |_| c.pid)).collect()
     }
 
     /// SIGKILLs agent `agent`'s current process on request; its watch
     /// reports the exit.
     pub fn kill(&mut self, agent: AgentId) {
-        for child in self.children.iter_mut().filter(|c| c.agent == agent) {
+        for child in self.children.iter_mut().filter(|c| c.agents.contains(&agent)) {
             // Delivered only while the watch waits: a process that already
             // ended was not killed by this request.
             if child.kill.take().is_some_and(|kill| kill.send(()).is_ok()) {

@@ -53,9 +53,17 @@ pub struct RunInfo {
     pub swarm_id: String,
     #[serde(default)]
     pub agent_program: String,
+    /// `"iox"` (a process per robot) or `"memory"` (one host process, the
+    /// robots talking in memory); records from before the key are `"iox"`.
+    #[serde(default = "iox")]
+    pub transport: String,
     /// Keys a newer writer added, kept as they are.
     #[serde(flatten)]
     pub other: Map<String, Value>,
+}
+
+fn iox() -> String {
+    "iox".to_owned()
 }
 
 /// `grid`: cell `(ix, iy)` spans `[x_min + ix*dx, x_min + (ix+1)*dx)`,
@@ -205,6 +213,8 @@ pub struct Provenance<'a> {
     pub agent_program: String,
     /// The agents' first pids, in id order; empty before they start.
     pub pids: &'a [u32],
+    /// `--transport`: `"iox"` or `"memory"`.
+    pub transport: &'a str,
 }
 
 impl RunInfo {
@@ -215,6 +225,7 @@ impl RunInfo {
         info.version = provenance.version.to_owned();
         info.swarm_id = provenance.swarm_id;
         info.agent_program = provenance.agent_program;
+        info.transport = provenance.transport.to_owned();
         for (a, pid) in info.agents.iter_mut().zip(provenance.pids) {
             a.pid = Some(*pid);
         }
@@ -255,12 +266,14 @@ mod tests {
 
     #[test]
     fn a_scenario_goes_through_unchanged_but_for_the_provenance() {
-        let provenance = Provenance { version: "0.1.0", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[11, 12] };
+        let provenance =
+            Provenance { version: "0.1.0", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[11, 12], transport: "memory" };
         let info = RunInfo::of_scenario(scenario(), provenance).unwrap();
         let mut want = scenario();
         want["version"] = "0.1.0".into();
         want["swarm_id"] = "ab".into();
         want["agent_program"] = "/a".into();
+        want["transport"] = "memory".into();
         want["agents"][0]["pid"] = 11.into();
         want["agents"][1]["pid"] = 12.into();
         let text = |v: &Value| serde_json::to_string_pretty(v).unwrap();
@@ -268,9 +281,18 @@ mod tests {
         // Read back, it is the same value.
         assert_eq!(serde_json::from_value::<RunInfo>(info.to_json()).unwrap(), info);
         // Before the spawn: no pids at all.
-        let provenance = Provenance { version: "0.1.0", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[] };
+        let provenance = Provenance { version: "0.1.0", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[], transport: "iox" };
         let info = RunInfo::of_scenario(scenario(), provenance).unwrap();
         assert!(info.to_json()["agents"][0].get("pid").is_none());
+    }
+
+    #[test]
+    fn a_record_from_before_the_transport_key_was_multi_process() {
+        let mut old = scenario();
+        old.as_object_mut().unwrap().remove("later_key");
+        let info: RunInfo = serde_json::from_value(old).unwrap();
+        assert_eq!(info.transport, "iox");
+        assert!(info.other.is_empty());
     }
 
     #[test]

@@ -5,9 +5,30 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use orchestrator::run::{default_out, run, Ending, RunOptions, EXIT_STOPPED};
+use orchestrator::run::{check_transport, default_out, run, Ending, RunOptions, EXIT_STOPPED};
 use orchestrator::scenario::Scenario;
+use orchestrator::supervise::TransportKind;
 use orchestrator::trials::{self, TrialsOptions};
+
+/// `--transport`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Transport {
+    /// One agent process per robot, iceoryx2 shared memory between all.
+    Iox,
+    /// One agent process running every robot as a thread, the robots
+    /// talking in memory (the same record; kills, restarts and per-robot
+    /// programs are refused).
+    Memory,
+}
+
+impl From<Transport> for TransportKind {
+    fn from(t: Transport) -> Self {
+        match t {
+            Transport::Iox => TransportKind::Iox,
+            Transport::Memory => TransportKind::Memory,
+        }
+    }
+}
 
 /// Run a scenario: one agent process per robot, a progress bar, the record
 /// in `--out`, and a table of how each agent did at the end.
@@ -27,11 +48,19 @@ pub struct Args {
     /// Pace the clock to at most this many steps per second.
     #[arg(long)]
     pub rate: Option<f64>,
-    /// Run this many independent trials one after another, each with the
-    /// robots and targets placed at random from (seed, trial), into
-    /// OUT/trial-000/ ...; then write OUT/aggregate.csv and aggregate.json.
+    /// Run this many independent trials, each with the robots and targets
+    /// placed at random from (seed, trial), into OUT/trial-000/ ...; then
+    /// write OUT/aggregate.csv and aggregate.json.
     #[arg(long, value_name = "N")]
     pub trials: Option<u32>,
+    /// With --trials: run up to J trials side by side (default 1: one
+    /// after another). The aggregate is the same whatever J.
+    #[arg(long, value_name = "J", requires = "trials", value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub jobs: Option<u32>,
+    /// How the robots run: a process each over iceoryx2 (`iox`), or all as
+    /// threads of one process talking in memory (`memory`).
+    #[arg(long, value_enum, default_value = "iox")]
+    pub transport: Transport,
     /// Delete the record OUT holds (a previous run's or trials') before
     /// writing this one; without it, an OUT that is not empty is refused.
     /// A folder that holds no record is never deleted.
@@ -44,6 +73,9 @@ pub fn main(args: &Args) -> Result<ExitCode> {
     // `--rate` is checked with the config's own bounds, and recorded.
     let overrides = orchestrator::config::Overrides { seed: args.seed, steps: args.steps, rate: args.rate };
     let scenario = orchestrator::config::load_overridden(&args.config, &overrides)?;
+    let transport = TransportKind::from(args.transport);
+    // Before anything starts, and once for all trials.
+    check_transport(&scenario, transport)?;
     let out = args.out.clone().unwrap_or_else(|| default_out(&scenario));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -51,13 +83,16 @@ pub fn main(args: &Args) -> Result<ExitCode> {
         .build()
         .context("starting the async runtime")?;
     if let Some(trials) = args.trials {
-        return main_trials(scenario, out, trials, args.rate, args.replace, &runtime);
+        let jobs = args.jobs.unwrap_or(1) as usize;
+        let opts = TrialsOptions { rate: args.rate, progress: std::io::stderr().is_terminal(), replace: args.replace, jobs, transport };
+        return main_trials(scenario, out, trials, opts, &runtime);
     }
     let n = scenario.n_robots();
-    eprintln!("swarm: running {} with {n} agents into {}", scenario.name, out.display());
+    let how = if transport == TransportKind::Memory { " as threads of one process" } else { "" };
+    eprintln!("swarm: running {} with {n} agents{how} into {}", scenario.name, out.display());
     let outcome = runtime.block_on(run(
         scenario,
-        RunOptions { out, rate: args.rate, progress: std::io::stderr().is_terminal(), replace: args.replace },
+        RunOptions { out, rate: args.rate, progress: std::io::stderr().is_terminal(), replace: args.replace, transport },
     ))?;
     println!("{}", outcome.table);
     println!(
@@ -80,14 +115,13 @@ fn main_trials(
     scenario: Scenario,
     out: PathBuf,
     trials: u32,
-    rate: Option<f64>,
-    replace: bool,
+    opts: TrialsOptions,
     runtime: &tokio::runtime::Runtime,
 ) -> Result<ExitCode> {
     let plan = trials::plan(&scenario, &out, trials).context("cannot set up the trials")?;
-    let opts = TrialsOptions { rate, progress: std::io::stderr().is_terminal(), replace };
     let n = scenario.n_robots();
-    eprintln!("swarm: {trials} trials of {} with {n} agents into {}", scenario.name, out.display());
+    let side_by_side = if opts.jobs > 1 { format!(", {} at a time", opts.jobs) } else { String::new() };
+    eprintln!("swarm: {trials} trials of {} with {n} agents{side_by_side} into {}", scenario.name, out.display());
     let outcome = runtime.block_on(trials::run_trials(&scenario, &out, plan, &opts, |t, total| {
         eprintln!("swarm: trial {}/{total} (seed {}) into {}", t.index + 1, t.scenario.seed, t.dir.display());
     }))?;

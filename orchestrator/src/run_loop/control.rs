@@ -129,30 +129,40 @@ impl Clock<'_, '_> {
     fn act(&mut self, action: &Action, source: &'static str, effective_step: Step) -> Result<Result<(), String>, ClockError> {
         let n = self.roster.len();
         let no_such = |agent: AgentId| format!("there is no agent {agent} (agents are 0..{})", n.saturating_sub(1));
-        let outcome = match action {
-            Action::Status => Ok(()),
-            Action::Pause => {
-                self.pacer.paused = true;
-                Ok(())
+        // Under `--transport memory` there is no process of one robot.
+        let no_process = match action {
+            Action::Kill { agent } => self.transport.refuses(&format!("a kill of agent {agent}")),
+            Action::Restart { agent } => self.transport.refuses(&format!("a restart of agent {agent}")),
+            _ => None,
+        };
+        let outcome = if let Some(reason) = no_process {
+            Err(reason)
+        } else {
+            match action {
+                Action::Status => Ok(()),
+                Action::Pause => {
+                    self.pacer.paused = true;
+                    Ok(())
+                }
+                Action::Resume => {
+                    self.pacer.paused = false;
+                    Ok(())
+                }
+                Action::Kill { agent } => match self.projected(*agent) {
+                    None => Err(no_such(*agent)),
+                    Some((Liveness::Gone, _)) => Err(format!("agent {agent} is not running")),
+                    Some((_, true)) => Err(format!("agent {agent} is being restarted; kill it once it runs")),
+                    Some(_) => Ok(()),
+                },
+                Action::Restart { agent } => match self.projected(*agent) {
+                    None => Err(no_such(*agent)),
+                    Some((Liveness::Gone, _)) => Ok(()),
+                    Some(_) => Err(format!("agent {agent} is still running; kill it first")),
+                },
+                link_action => check_exists(link_action, self.possible.as_ref())
+                    .and_then(|()| self.links.apply(link_action, n))
+                    .map_err(|e| e.to_string()),
             }
-            Action::Resume => {
-                self.pacer.paused = false;
-                Ok(())
-            }
-            Action::Kill { agent } => match self.projected(*agent) {
-                None => Err(no_such(*agent)),
-                Some((Liveness::Gone, _)) => Err(format!("agent {agent} is not running")),
-                Some((_, true)) => Err(format!("agent {agent} is being restarted; kill it once it runs")),
-                Some(_) => Ok(()),
-            },
-            Action::Restart { agent } => match self.projected(*agent) {
-                None => Err(no_such(*agent)),
-                Some((Liveness::Gone, _)) => Ok(()),
-                Some(_) => Err(format!("agent {agent} is still running; kill it first")),
-            },
-            link_action => check_exists(link_action, self.possible.as_ref())
-                .and_then(|()| self.links.apply(link_action, n))
-                .map_err(|e| e.to_string()),
         };
         if outcome.is_ok() {
             match action {

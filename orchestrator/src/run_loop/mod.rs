@@ -33,7 +33,7 @@ use crate::bus::Bus;
 use crate::links::control::LinkControl;
 use crate::links::LinkSet;
 use crate::scenario::{Scenario, ScheduledAction};
-use crate::supervise::{ClockInput, SupervisorRequest};
+use crate::supervise::{ClockInput, SupervisorRequest, TransportKind};
 use crate::world::World;
 use observe::Observer;
 use roster::{id, Liveness, Roster};
@@ -84,6 +84,9 @@ pub struct Parts<'o> {
     pub period: Option<Duration>,
     /// Called in this order at the end of every step.
     pub observers: Vec<&'o mut dyn Observer>,
+    /// Under `memory` the robots share one process: kills and restarts
+    /// are refused.
+    pub transport: TransportKind,
 }
 
 pub struct Clock<'a, 'o> {
@@ -99,6 +102,7 @@ pub struct Clock<'a, 'o> {
     roster: Roster,
     inputs: Receiver<ClockInput>,
     supervisor: UnboundedSender<SupervisorRequest>,
+    transport: TransportKind,
     pacer: Pacer,
     links: LinkControl,
     /// The links of the step in progress (for `status`).
@@ -140,7 +144,7 @@ pub fn limits(n_agents: usize, scenario: &Scenario) -> TransportLimits {
 impl<'a, 'o> Clock<'a, 'o> {
     pub fn new(scenario: &'a Scenario, parts: Parts<'o>) -> Result<Self, ClockError> {
         let n = scenario.n_robots();
-        let Parts { swarm, bus, record, inputs, supervisor, period, observers } = parts;
+        let Parts { swarm, bus, record, inputs, supervisor, period, observers, transport } = parts;
         Ok(Self {
             scenario,
             swarm,
@@ -160,6 +164,7 @@ impl<'a, 'o> Clock<'a, 'o> {
             roster: Roster::new(n),
             inputs,
             supervisor,
+            transport,
             pacer: Pacer { period, started: Instant::now(), paused: false },
             links: LinkControl::new(n, scenario.seed),
             current: LinkSet::new(n),

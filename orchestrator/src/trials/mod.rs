@@ -4,9 +4,11 @@
 //!
 //! Trial `i` is [`randomise`]`(scenario, i)`: every path moved to a random
 //! place inside the field and a run seed of its own, both drawn from the
-//! scenario's seed and `i` alone. The trials run one after another, each a
-//! complete record (RECORD.md, exactly what a single run writes) in
-//! `DIR/trial-000/`, `DIR/trial-001/`, ... Then two files sum them up.
+//! scenario's seed and `i` alone. The trials run one after another, or up
+//! to `--jobs J` side by side, each a complete record (RECORD.md, exactly
+//! what a single run writes) in `DIR/trial-000/`, `DIR/trial-001/`, ...
+//! Then two files sum them up, from the records in trial order, so they
+//! are the same whatever J (but for the wall times).
 //!
 //! # `DIR/aggregate.csv`
 //!
@@ -51,14 +53,18 @@ mod aggregate;
 mod randomise;
 mod summary;
 
+use std::future::Future;
 use std::path::{Path, PathBuf};
+use std::pin::Pin;
+use std::task::Poll;
 
 pub use aggregate::{write_aggregate_csv, AGGREGATE_HEADER};
 pub use randomise::{randomise, trial_seed};
 pub use summary::{write_aggregate_json, TrialEntry};
 
 use record::CF;
-use crate::run::{run, RunError, RunOptions};
+use crate::run::{run, RunError, RunOptions, RunOutcome};
+use crate::supervise::TransportKind;
 use crate::scenario::Scenario;
 
 /// Most trials in one invocation: folder names have three digits.
@@ -84,6 +90,9 @@ pub enum TrialError {
     /// set up.
     #[error(transparent)]
     Folder(#[from] record::FolderError),
+    /// The trials side by side need more file descriptors than allowed.
+    #[error(transparent)]
+    FdLimit(#[from] crate::fds::FdLimitError),
     /// A trial's run failed.
     #[error("trial {trial}: {source}")]
     Run {
@@ -144,6 +153,10 @@ pub struct TrialsOptions {
     /// Delete the record (trials or a single run's) the folder holds
     /// before the first trial (`--replace`).
     pub replace: bool,
+    /// Trials run side by side at most (`--jobs`, at least 1).
+    pub jobs: usize,
+    /// How every trial's robots run (`--transport`).
+    pub transport: TransportKind,
 }
 
 /// What the trials did.
@@ -158,9 +171,14 @@ pub struct TrialsOutcome {
     pub table: String,
 }
 
-/// Runs `trials` (from [`plan`]) one after another into their folders, then
-/// writes `out/aggregate.csv` and `out/aggregate.json`. `started` is told
-/// of each trial as it starts (for the command line to say so).
+/// A trial's run in progress.
+type Running = Pin<Box<dyn Future<Output = Result<RunOutcome, RunError>>>>;
+
+/// Runs `trials` (from [`plan`]) into their folders, at most `opts.jobs`
+/// at a time, then writes `out/aggregate.csv` and `out/aggregate.json`.
+/// `started` is told of each trial as it starts (for the command line to
+/// say so). Once a trial is stopped or fails, no further one starts; those
+/// running are let finish, so none is left half-done.
 pub async fn run_trials(
     base: &Scenario,
     out: &Path,
@@ -172,27 +190,61 @@ pub async fn run_trials(
     // "The folder"): each trial then makes its own inside it.
     let _folder = record::Folder::claim(out, record::Existing::replace_if(opts.replace))?;
     let total = u32::try_from(trials.len()).unwrap_or(u32::MAX);
-    let mut ran = Vec::with_capacity(trials.len());
+    let jobs = opts.jobs.max(1);
+    // The file descriptors of every trial at once (each run raises the
+    // limit for its own swarm only).
+    crate::fds::raise_for(base.n_robots().saturating_mul(jobs))?;
+    let mut waiting = trials.into_iter();
+    // Polled together in this task, never spawned: the agents' death
+    // signal is tied to the thread that forks them (supervise.rs).
+    let mut running: Vec<(TrialEntry, Running)> = Vec::with_capacity(jobs);
+    let mut ran = Vec::new();
     let mut stopped_early = false;
-    for trial in trials {
-        started(&trial, total);
-        let entry = TrialEntry {
-            trial: trial.index,
-            dir: trial_dir_name(trial.index),
-            seed: trial.scenario.seed,
-        };
-        // The folder was emptied above: nothing for a trial to replace.
-        let run_opts =
-            RunOptions { out: trial.dir.clone(), rate: opts.rate, progress: opts.progress, replace: false };
-        let outcome = run(trial.scenario, run_opts)
-            .await
-            .map_err(|source| TrialError::Run { trial: trial.index, source })?;
-        ran.push(entry);
-        if outcome.stopped_early {
-            stopped_early = true;
+    let mut failed = None;
+    loop {
+        while running.len() < jobs && !stopped_early && failed.is_none() {
+            let Some(trial) = waiting.next() else { break };
+            started(&trial, total);
+            let entry = TrialEntry { trial: trial.index, dir: trial_dir_name(trial.index), seed: trial.scenario.seed };
+            // The folder was emptied above: nothing for a trial to replace.
+            // Bars of trials side by side would overwrite each other.
+            let run_opts = RunOptions {
+                out: trial.dir.clone(),
+                rate: opts.rate,
+                progress: opts.progress && jobs == 1,
+                replace: false,
+                transport: opts.transport,
+            };
+            running.push((entry, Box::pin(run(trial.scenario, run_opts))));
+        }
+        if running.is_empty() {
             break;
         }
+        let (i, result) = std::future::poll_fn(|cx| {
+            for (i, (_, trial)) in running.iter_mut().enumerate() {
+                if let Poll::Ready(result) = trial.as_mut().poll(cx) {
+                    return Poll::Ready((i, result));
+                }
+            }
+            Poll::Pending
+        })
+        .await;
+        let (entry, _) = running.swap_remove(i);
+        match result {
+            Ok(outcome) => {
+                stopped_early |= outcome.stopped_early;
+                ran.push(entry);
+            }
+            Err(source) => {
+                failed.get_or_insert(TrialError::Run { trial: entry.trial, source });
+            }
+        }
     }
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    // In trial order, whichever finished first.
+    ran.sort_by_key(|e| e.trial);
     let mut estimators: Vec<String> = base.estimators.iter().map(|e| e.name().to_owned()).collect();
     estimators.push(CF.to_owned());
     write_aggregate_csv(out, &ran, &estimators)?;
