@@ -75,6 +75,22 @@ fn a_scheduled_kill_is_refused_before_anything_starts() {
     assert!(!out.join("run.json").exists(), "a refused run wrote a record");
 }
 
+/// A robot's own program and the restart policy need a process per robot.
+#[test]
+fn a_robots_program_and_the_restart_policy_are_refused() {
+    let program = crate::broken::broken_config("memory_refused_program", Some(&["--crash-at", "3"]), "");
+    let policy = crate::broken::broken_config("memory_refused_policy", None, "\n[supervision]\nrestart = \"on-failure\"\n");
+    for (cfg, what) in [(program, "robots[5].program"), (policy, "supervision.restart = \"on-failure\"")] {
+        let out = out_dir(&format!("memory_refused_{}", cfg.file_stem().unwrap().to_string_lossy()));
+        let output =
+            swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--transport", "memory"]).output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains(what) && stderr.contains(REASON), "{stderr}");
+        assert!(!out.join("run.json").exists(), "a refused run wrote a record");
+    }
+}
+
 fn ctl(dir: &Path, args: &[&str]) -> std::process::Output {
     let mut all = vec!["ctl", dir.to_str().unwrap()];
     all.extend_from_slice(args);
