@@ -113,6 +113,78 @@ fn step_vs_lag(c: &mut Criterion) {
     group.finish();
 }
 
+/// The 16 robots of `configs/scale16.toml` on a 4 x 4 lattice (range and
+/// bearing alternating, the target model the orchestrator derives for its
+/// circle), as robot 0 in a corner hears them over the lattice's links: a
+/// robot `d` hops away arrives `d` steps late, so every step completes the
+/// time 6 steps back and replays from there.
+fn swarm16_step(c: &mut Criterion) {
+    const N16: usize = 16;
+    let model = TargetModel { drift: Vec2::new(0.0, 0.0), sigma: 0.94 };
+    let sensors: Vec<SensorSpec> = (0..N16)
+        .map(|j| {
+            let model = if j % 2 == 0 {
+                SensorModel::Range { sigma: 5.0 }
+            } else {
+                SensorModel::Bearing { sigma: 0.5 }
+            };
+            SensorSpec { model, domain: SensorDomain::default() }
+        })
+        .collect();
+    let hops = |j: usize| (j % 4 + j / 4) as Step;
+    let bearing_pair = |j: usize, t: Step| {
+        let mut p = pair(j, t);
+        if j % 2 == 1 {
+            let (gx, gy) = (50.0 + 0.3 * f64::from(t), 50.0 + 0.2 * f64::from(t));
+            let z = (gy - p.pose.y).atan2(gx - p.pose.x) + 0.05 * (f64::from(t) + j as f64).sin();
+            p.readings = vec![TargetReading { target: 0, reading: Reading::Scalar(z) }];
+        }
+        p
+    };
+    let arrivals = |s: Step| -> Vec<Pair> {
+        (1..N16)
+            .filter_map(|j| s.checked_sub(hops(j)).filter(|&t| t >= 1).map(|t| bearing_pair(j, t)))
+            .collect()
+    };
+    let k: Step = 20;
+    let mut f =
+        FifoDbf::new(0, grid(100), sensors, vec![model], FifoOptions::default(), 1).expect("valid");
+    let tl = TrackList::new(N16, 1).to_rows();
+    for s in 1..k {
+        let cb = arrivals(s);
+        f.step(s, bearing_pair(0, s), &[Incoming { pairs: &cb, track_list: &tl }]).expect("runs");
+    }
+    let cb = arrivals(k);
+    let mut group = c.benchmark_group("fifo_step_100x100_n16");
+    group.sample_size(10);
+    group.bench_function("lattice_corner", |b| {
+        b.iter_batched(
+            || f.clone(),
+            |mut f| {
+                let received = [Incoming { pairs: &cb, track_list: &tl }];
+                black_box(f.step(k, bearing_pair(0, k), &received).expect("runs"))
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    // The same over ten steps in a row, so that what a filter keeps from
+    // one step to the next (replay beliefs, likelihood maps) counts.
+    group.bench_function("lattice_corner_10_steps", |b| {
+        b.iter_batched(
+            || f.clone(),
+            |mut f| {
+                for s in k..k + 10 {
+                    let cb = arrivals(s);
+                    let received = [Incoming { pairs: &cb, track_list: &tl }];
+                    black_box(f.step(s, bearing_pair(0, s), &received).expect("runs"));
+                }
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
 /// A CB of `span` times of every robot's pairs (the newest time only the
 /// own one), as robot 0 of `n` holds it.
 fn held_cb(n: usize, from: Step, span: Step) -> FifoBuffer {
@@ -242,7 +314,7 @@ fn print_cb_table() {
     println!();
 }
 
-criterion_group!(benches, step_vs_lag, merge_and_track_list);
+criterion_group!(benches, step_vs_lag, swarm16_step, merge_and_track_list);
 
 fn main() {
     print_cb_table();

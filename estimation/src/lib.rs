@@ -12,6 +12,7 @@ pub mod central;
 pub mod consensus;
 pub mod dbf;
 pub mod estimator;
+mod fastmath;
 pub mod filter;
 pub mod kinds;
 pub mod sensor;

@@ -9,6 +9,7 @@
 //! alone, with no hidden state: FIFO's replay cache and Theorem 3 rely on a
 //! time recomputed from the same inputs giving the same belief bit for bit.
 
+use std::cell::RefCell;
 use std::fmt::Debug;
 
 use protocol::model::TargetModel;
@@ -16,9 +17,10 @@ use protocol::{Step, TargetId};
 
 use super::error::{Divergence, PredictError};
 use super::grid::Grid;
+use super::map_cache::{MapCache, DEFAULT_BYTES};
 use super::pdf::Pdf;
 use super::predict::Predictor;
-use super::update::{update, Observation};
+use super::update::{update, update_cached, Observation};
 
 /// One target's Bayes filter.
 pub trait BayesFilter: Clone + Debug + PartialEq {
@@ -85,10 +87,37 @@ pub fn predict_update<F: BayesFilter>(
 /// The grid filter of ALGORITHMS.md section 2 as a [`BayesFilter`]: the belief is the PDF
 /// itself, and the steps are [`Predictor::predict`] and [`update`], so the
 /// DBFs built on it compute exactly what they computed before they were
-/// generic.
-#[derive(Debug, Clone, PartialEq)]
+/// generic. A moving target's filter keeps the likelihood maps its
+/// replays fuse again ([`MapCache`]); the cache changes no bit of a result.
+#[derive(Debug)]
 pub struct GridFilter {
     predictor: Predictor,
+    maps: Option<RefCell<MapCache>>,
+}
+
+impl Clone for GridFilter {
+    /// A clone starts with an empty cache: it is only a shortcut.
+    fn clone(&self) -> Self {
+        GridFilter::of(self.predictor.clone())
+    }
+}
+
+impl PartialEq for GridFilter {
+    fn eq(&self, other: &Self) -> bool {
+        self.predictor == other.predictor
+    }
+}
+
+impl GridFilter {
+    fn of(predictor: Predictor) -> GridFilter {
+        let maps = (!predictor.is_identity()).then(|| RefCell::new(MapCache::new(DEFAULT_BYTES)));
+        GridFilter { predictor, maps }
+    }
+
+    /// The maps held for replays, and their bytes.
+    pub fn cached_maps(&self) -> (usize, usize) {
+        self.maps.as_ref().map_or((0, 0), |m| m.borrow().size())
+    }
 }
 
 impl BayesFilter for GridFilter {
@@ -101,7 +130,7 @@ impl BayesFilter for GridFilter {
         _target: TargetId,
         _params: &(),
     ) -> Result<Self, PredictError> {
-        Ok(GridFilter { predictor: Predictor::new(grid, model)? })
+        Ok(GridFilter::of(Predictor::new(grid, model)?))
     }
 
     fn is_static(&self) -> bool {
@@ -120,10 +149,14 @@ impl BayesFilter for GridFilter {
         &self,
         belief: &mut Pdf,
         grid: &Grid,
-        _time: Step,
+        time: Step,
         obs: &[Observation<'_>],
     ) -> Result<(), Divergence> {
-        update(belief, grid, obs)
+        // A static target fuses each pair once: nothing to keep.
+        match &self.maps {
+            Some(maps) => update_cached(belief, grid, obs, Some((&mut maps.borrow_mut(), time))),
+            None => update(belief, grid, obs),
+        }
     }
 
     fn pdf(belief: &Pdf) -> &Pdf {

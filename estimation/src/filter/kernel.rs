@@ -34,29 +34,81 @@ impl Kernel {
         clip(lo, weights, n as f64 - 1.0)
     }
 
-    /// Spreads `input` along `axis` into `output` (overwritten). Returns
-    /// the mass that left the field.
-    pub(crate) fn apply(&self, input: &[f64], output: &mut [f64], axis: Axis) -> f64 {
-        output.iter_mut().for_each(|o| *o = 0.0);
+    /// Spreads each row of `input` (rows of `len` cells) along the row into
+    /// `output` (overwritten). Returns the mass that left the field.
+    ///
+    /// A gather per tap, `out[i] += w * in[i - offset]` over the cells both
+    /// ends of which are inside: a contiguous, vectorisable pass per tap.
+    pub(crate) fn along_rows(&self, input: &[f64], output: &mut [f64], len: usize) -> f64 {
         let mut dropped = 0.0;
-        for line in 0..axis.lines {
-            let base = line * axis.line_stride;
-            for i in 0..axis.len {
-                let m = input[base + i * axis.stride];
-                if m == 0.0 {
-                    continue;
+        for (src, dst) in input.chunks_exact(len).zip(output.chunks_exact_mut(len)) {
+            for (k, (offset, w)) in self.taps().enumerate() {
+                let (from, to, lost) = split(len, offset);
+                // The first tap writes (and zeroes what it does not reach),
+                // the others add: no separate pass to clear the output.
+                if k == 0 {
+                    dst[to.clone()].iter_mut().zip(&src[from]).for_each(|(o, m)| *o = m * w);
+                    dst[..to.start].fill(0.0);
+                    dst[to.end..].fill(0.0);
+                } else {
+                    dst[to].iter_mut().zip(&src[from]).for_each(|(o, m)| *o += m * w);
                 }
-                for (k, w) in self.weights.iter().enumerate() {
-                    let j = i as i64 + self.first + k as i64;
-                    if (0..axis.len as i64).contains(&j) {
-                        output[base + j as usize * axis.stride] += m * w;
-                    } else {
-                        dropped += m * w;
-                    }
-                }
+                dropped += w * src[lost].iter().sum::<f64>();
+            }
+            if self.weights.is_empty() {
+                dst.fill(0.0);
             }
         }
         dropped
+    }
+
+    /// Spreads `input` across its rows (of `len` cells) into `output`
+    /// (overwritten): the same gather with whole rows as the elements.
+    pub(crate) fn across_rows(&self, input: &[f64], output: &mut [f64], len: usize) -> f64 {
+        let rows = input.len() / len;
+        let mut dropped = 0.0;
+        if self.weights.is_empty() {
+            output.fill(0.0);
+        }
+        for (k, (offset, w)) in self.taps().enumerate() {
+            let (from, to, lost) = split(rows, offset);
+            if k == 0 {
+                output[..to.start * len].fill(0.0);
+                output[to.end * len..].fill(0.0);
+            }
+            for (r_to, r_from) in to.zip(from) {
+                let (dst, src) = (
+                    &mut output[r_to * len..(r_to + 1) * len],
+                    &input[r_from * len..(r_from + 1) * len],
+                );
+                if k == 0 {
+                    dst.iter_mut().zip(src).for_each(|(o, m)| *o = m * w);
+                } else {
+                    dst.iter_mut().zip(src).for_each(|(o, m)| *o += m * w);
+                }
+            }
+            dropped += w * input[lost.start * len..lost.end * len].iter().sum::<f64>();
+        }
+        dropped
+    }
+
+    /// `(offset, weight)` per tap.
+    fn taps(&self) -> impl Iterator<Item = (i64, f64)> + '_ {
+        self.weights.iter().enumerate().map(|(k, &w)| (self.first + k as i64, w))
+    }
+}
+
+/// For a shift by `offset` along `n` items: the sources that land inside,
+/// where they land, and the sources that leave (one end of the axis).
+fn split(
+    n: usize,
+    offset: i64,
+) -> (std::ops::Range<usize>, std::ops::Range<usize>, std::ops::Range<usize>) {
+    let shift = usize::try_from(offset.unsigned_abs()).unwrap_or(usize::MAX).min(n);
+    if offset >= 0 {
+        (0..n - shift, shift..n, n - shift..n)
+    } else {
+        (shift..n, 0..n - shift, 0..shift)
     }
 }
 
@@ -105,15 +157,6 @@ fn clip(lo: f64, mut weights: Vec<f64>, reach: f64) -> Kernel {
         return Kernel { first: 0, weights };
     }
     Kernel { first: first as i64, weights }
-}
-
-/// One axis of a row-major grid, as [`Kernel::apply`] walks it.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Axis {
-    pub(crate) len: usize,
-    pub(crate) stride: usize,
-    pub(crate) lines: usize,
-    pub(crate) line_stride: usize,
 }
 
 #[cfg(test)]

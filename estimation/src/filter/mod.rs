@@ -17,6 +17,8 @@ pub mod erf;
 pub mod error;
 pub mod grid;
 mod kernel;
+mod log_sum;
+mod map_cache;
 pub mod particle;
 pub mod pdf;
 pub mod predict;

@@ -53,10 +53,23 @@ impl Pdf {
         true
     }
 
-    /// The masses for a filter step to overwrite; the step must leave them
-    /// normalised.
-    pub(crate) fn masses_mut(&mut self) -> &mut [f64] {
-        &mut self.mass
+    /// Takes `masses` (one per cell) normalised, if their total is positive
+    /// and finite; otherwise keeps the PDF as it was and returns false.
+    pub(crate) fn set_normalised(&mut self, mut masses: Vec<f64>) -> bool {
+        let total: f64 = masses.iter().sum();
+        if masses.len() != self.mass.len() || !(total > 0.0 && total.is_finite()) {
+            return false;
+        }
+        masses.iter_mut().for_each(|m| *m /= total);
+        self.mass = masses;
+        true
+    }
+
+    /// Exchanges the masses with `masses`, which must hold one normalised
+    /// mass per cell; the caller gets the old ones back.
+    pub(crate) fn swap_masses(&mut self, masses: &mut Vec<f64>) {
+        debug_assert_eq!(masses.len(), self.mass.len());
+        std::mem::swap(&mut self.mass, masses);
     }
 
     pub fn as_slice(&self) -> &[f64] {

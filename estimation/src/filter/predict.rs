@@ -5,12 +5,20 @@
 //! aligned grid), so it is applied as a 1-D kernel along x, then along y:
 //! O(cells * kernel width) instead of a dense cells x cells matrix.
 
+use std::cell::RefCell;
+
 use protocol::model::TargetModel;
 
 use super::error::{Divergence, PredictError};
 use super::grid::Grid;
-use super::kernel::{Axis, Kernel};
+use super::kernel::Kernel;
 use super::pdf::Pdf;
+use super::update::NEGLIGIBLE_MASS;
+
+thread_local! {
+    /// The two passes' buffers, reused: a prediction allocates nothing.
+    static SCRATCH: RefCell<(Vec<f64>, Vec<f64>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+}
 
 /// A prediction step built once per (grid, target model) and reused every
 /// step: the kernels depend on nothing else.
@@ -62,20 +70,24 @@ impl Predictor {
         if pdf.len() != nx * ny {
             return Err(Divergence::GridMismatch { pdf: pdf.len(), grid: nx * ny });
         }
-        let along_x = Axis { len: nx, stride: 1, lines: ny, line_stride: nx };
-        let along_y = Axis { len: ny, stride: nx, lines: nx, line_stride: 1 };
-        let mut tmp = vec![0.0; nx * ny];
-        let mut out = vec![0.0; nx * ny];
-        let dropped =
-            kx.apply(pdf.as_slice(), &mut tmp, along_x) + ky.apply(&tmp, &mut out, along_y);
-        if dropped > 0.0 {
-            let total: f64 = out.iter().sum();
-            if !(total > 0.0 && total.is_finite()) {
-                return Err(Divergence::MassLeftField);
+        SCRATCH.with(|scratch| {
+            let (tmp, out) = &mut *scratch.borrow_mut();
+            tmp.resize(nx * ny, 0.0);
+            out.resize(nx * ny, 0.0);
+            let dropped = kx.along_rows(pdf.as_slice(), tmp, nx) + ky.across_rows(tmp, out, nx);
+            if dropped > 0.0 {
+                let total: f64 = out.iter().sum();
+                if !(total > 0.0 && total.is_finite()) {
+                    return Err(Divergence::MassLeftField);
+                }
+                out.iter_mut().for_each(|m| *m /= total);
             }
-            out.iter_mut().for_each(|m| *m /= total);
-        }
-        pdf.masses_mut().copy_from_slice(&out);
+            // As after an update: no subnormal masses (see NEGLIGIBLE_MASS).
+            out.iter_mut().for_each(|m| *m = if *m >= NEGLIGIBLE_MASS { *m } else { 0.0 });
+            // The old masses become the next call's output buffer.
+            pdf.swap_masses(out);
+            Ok(())
+        })?;
         Ok(())
     }
 }

@@ -6,12 +6,17 @@
 //! the evidence is actually contradictory.
 
 use protocol::sensor::{Reading, SensorSpec};
-use protocol::Pose;
+use protocol::{Pose, Step};
 
 use super::error::Divergence;
 use super::grid::Grid;
+use super::log_sum::{LogSum, MAX_TERMS};
+use super::map_cache::{MapCache, ObservationKey};
 use super::pdf::Pdf;
-use crate::sensor::log_likelihood;
+use wide::f64x4;
+
+use crate::fastmath::{exp_nonpositive_x4, EXP_FLOOR};
+use crate::sensor::add_log_likelihood;
 
 /// One reading with what is needed to score it: the sensor that made it
 /// (the robot's own or a peer's) and the pose it was made from.
@@ -25,9 +30,10 @@ pub struct Observation<'a> {
 /// Replaces `pdf` by `pdf * prod_j L(z_j)`, normalised.
 ///
 /// The result is bit-for-bit independent of the order of `observations`:
-/// each cell's log-likelihood terms are sorted before they are summed, so
-/// two robots fusing the same set in different orders hold the same PDF.
-/// An empty set leaves the PDF exactly as it was.
+/// their log-likelihood maps are summed in one canonical order (of their
+/// bits, [`ObservationKey`]), so two robots fusing the same set in
+/// different orders hold the same PDF. An empty set leaves the PDF exactly
+/// as it was.
 ///
 /// If the product is zero in every cell, returns
 /// [`Divergence::NoConsistentCell`] and leaves `pdf` unchanged (likewise
@@ -37,55 +43,136 @@ pub fn update(
     grid: &Grid,
     observations: &[Observation<'_>],
 ) -> Result<(), Divergence> {
+    update_cached(pdf, grid, observations, None)
+}
+
+/// [`update`], taking the maps of readings fused at `time` before from
+/// `cache` and keeping the new ones there. The result is the same bit for
+/// bit.
+pub(crate) fn update_cached(
+    pdf: &mut Pdf,
+    grid: &Grid,
+    observations: &[Observation<'_>],
+    mut cache: Option<(&mut MapCache, Step)>,
+) -> Result<(), Divergence> {
     if pdf.len() != grid.cells() {
         return Err(Divergence::GridMismatch { pdf: pdf.len(), grid: grid.cells() });
     }
     if observations.is_empty() {
         return Ok(());
     }
-    let log_post = log_posterior(pdf, grid, observations);
-    let max = log_post.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut keyed: Vec<(ObservationKey, &Observation<'_>)> =
+        observations.iter().map(|o| (ObservationKey::of(o.spec, o.pose, &o.reading), o)).collect();
+    keyed.sort_unstable_by_key(|(k, _)| *k);
+    let cells = grid.cells();
+    let add = |i: usize, map: &mut [f64]| {
+        let o = keyed[i].1;
+        add_log_likelihood(map, grid, o.spec, o.pose, &o.reading);
+    };
+    let keys: Vec<ObservationKey> = keyed.iter().map(|(k, _)| *k).collect();
+    match cache.as_mut() {
+        // Past MAX_TERMS a sum may round: sum afresh in the canonical order.
+        Some((cache, time)) if keys.len() <= MAX_TERMS => {
+            posterior(pdf, cache.sum(*time, &keys, cells, add))
+        }
+        _ => {
+            let mut sum = LogSum::zeros(cells);
+            let mut map = vec![0.0; cells];
+            for i in 0..keys.len() {
+                map.fill(0.0);
+                add(i, &mut map);
+                sum.add(&map);
+            }
+            posterior(pdf, &sum)
+        }
+    }
+}
+
+/// Below this total the fast product may have lost precision to
+/// underflow, and the exact log-space form is used instead.
+const MIN_FAST_TOTAL: f64 = 1e-200;
+
+/// Masses below this are zero: a cell that unlikely is invisible in any
+/// estimate, and keeping it would fill the PDF with subnormal numbers,
+/// whose arithmetic is some hundred times slower (the prediction spreads
+/// them to their neighbours every step).
+pub(crate) const NEGLIGIBLE_MASS: f64 = 1e-290;
+
+/// `p exp(sum - max)` per cell, four cells at a time; 0 where the cell is
+/// dead, and where it is more than `-EXP_FLOOR` below the best (`exp` is 0
+/// there), without its `exp` when all four are.
+fn fast_product(prior: &[f64], sum: &LogSum, max: f64) -> Vec<f64> {
+    let (hi, lo) = sum.parts();
+    let floor = max + EXP_FLOOR;
+    let mut out = vec![0.0; prior.len()];
+    for (((o, p), h), l) in
+        out.chunks_mut(4).zip(prior.chunks(4)).zip(hi.chunks(4)).zip(lo.chunks(4))
+    {
+        let mut lanes = [f64::NEG_INFINITY; 4];
+        let mut any = false;
+        for j in 0..p.len() {
+            let v = h[j] + l[j];
+            if p[j] > 0.0 && v > floor {
+                lanes[j] = v - max;
+                any = true;
+            }
+        }
+        if any {
+            let e = exp_nonpositive_x4(f64x4::new(lanes)).to_array();
+            for j in 0..p.len() {
+                o[j] = p[j] * e[j];
+            }
+        }
+    }
+    out
+}
+
+/// `pdf * exp(sum)`, normalised, masses below [`NEGLIGIBLE_MASS`] zero.
+///
+/// Fast form: `p * exp(sum - max sum)`, one `exp` per cell and no `ln`.
+/// Its factors are at most 1 and the best cell's is 1, so the product
+/// only loses precision where the prior itself is below ~1e-200 of its
+/// best cell; the total says when, and the exact form
+/// `exp(ln p + sum - max)` then takes over.
+fn posterior(pdf: &mut Pdf, sum: &LogSum) -> Result<(), Divergence> {
+    let alive = |p: f64| p > 0.0; // false for NaN as well as for 0
+    let max = pdf
+        .as_slice()
+        .iter()
+        .zip(sum.values())
+        .map(|(&p, l)| if alive(p) { l } else { f64::NEG_INFINITY })
+        .fold(f64::NEG_INFINITY, f64::max);
     if max == f64::NEG_INFINITY {
         return Err(Divergence::NoConsistentCell);
     }
-    // Shifting by the maximum puts the best cell at exp(0) = 1, so the sum
-    // below is at least 1 and cannot underflow.
-    let masses = pdf.masses_mut();
-    for (m, l) in masses.iter_mut().zip(&log_post) {
-        *m = (l - max).exp();
+    let mut masses = fast_product(pdf.as_slice(), sum, max);
+    let total: f64 = masses.iter().sum();
+    if !(total > MIN_FAST_TOTAL && total.is_finite()) {
+        let log_post = pdf.as_slice().iter().zip(sum.values()).map(|(&p, l)| {
+            if alive(p) {
+                p.ln() + l
+            } else {
+                f64::NEG_INFINITY
+            }
+        });
+        let max = log_post.clone().fold(f64::NEG_INFINITY, f64::max);
+        if max == f64::NEG_INFINITY {
+            return Err(Divergence::NoConsistentCell);
+        }
+        // Shifting by the maximum puts the best cell at exp(0) = 1, so the
+        // sum cannot underflow.
+        masses.iter_mut().zip(log_post).for_each(|(m, l)| *m = (l - max).exp());
     }
-    if pdf.normalise() {
+    let total: f64 = masses.iter().sum();
+    let cut = NEGLIGIBLE_MASS * total;
+    masses.iter_mut().for_each(|m| *m = if *m >= cut { *m } else { 0.0 });
+    if pdf.set_normalised(masses) {
         Ok(())
     } else {
         // Unreachable with a finite maximum, but a PDF must never be left
         // half-written: report it as what it would be.
         Err(Divergence::NoConsistentCell)
     }
-}
-
-/// `ln p(cell) + sum_j ln L_j(cell)` per cell; `-inf` where impossible.
-fn log_posterior(pdf: &Pdf, grid: &Grid, observations: &[Observation<'_>]) -> Vec<f64> {
-    let mut terms = Vec::with_capacity(observations.len());
-    pdf.as_slice()
-        .iter()
-        .zip(grid.centers())
-        .map(|(&p, &x)| {
-            let alive = p > 0.0; // false for NaN as well as for 0
-            if !alive {
-                return f64::NEG_INFINITY;
-            }
-            terms.clear();
-            for o in observations {
-                let l = log_likelihood(o.spec, o.pose, &o.reading, x);
-                if l == f64::NEG_INFINITY {
-                    return f64::NEG_INFINITY;
-                }
-                terms.push(l);
-            }
-            terms.sort_unstable_by(f64::total_cmp);
-            terms.iter().sum::<f64>() + p.ln()
-        })
-        .collect()
 }
 
 #[cfg(test)]
@@ -236,12 +323,70 @@ mod tests {
         assert_eq!(update(&mut pdf, &g, &obs), Err(Divergence::GridMismatch { pdf: 4, grid: 400 }));
         let predictor = crate::filter::Predictor::new(
             &g,
-            &protocol::model::TargetModel {
-                drift: Vec2::new(1.0, 0.0),
-                sigma: 0.0,
-            },
+            &protocol::model::TargetModel { drift: Vec2::new(1.0, 0.0), sigma: 0.0 },
         )
         .expect("valid model");
         assert!(matches!(predictor.predict(&mut pdf), Err(Divergence::GridMismatch { .. })));
+    }
+}
+
+/// The replay cache against the plain update.
+#[cfg(test)]
+mod cache_tests {
+    use super::*;
+    use crate::filter::map_cache::sum_bytes;
+    use protocol::sensor::{SensorDomain, SensorModel};
+    use protocol::GridSpec;
+
+    fn cache_grid() -> Grid {
+        Grid::new(GridSpec { x_min: 0.0, x_max: 20.0, y_min: 0.0, y_max: 10.0, nx: 40, ny: 20 })
+            .expect("valid grid")
+    }
+
+    fn specs() -> [SensorSpec; 2] {
+        let d = SensorDomain::default();
+        [
+            SensorSpec { model: SensorModel::Range { sigma: 1.5 }, domain: d },
+            SensorSpec { model: SensorModel::Bearing { sigma: 0.2 }, domain: d },
+        ]
+    }
+
+    fn obs(specs: &[SensorSpec; 2], j: usize, t: Step) -> Observation<'_> {
+        let a = j as f64 + 0.3 * f64::from(t);
+        Observation {
+            spec: &specs[j % 2],
+            pose: Pose { x: 10.0 + 8.0 * a.cos(), y: 5.0 + 4.0 * a.sin(), theta: 0.0 },
+            reading: Reading::Scalar(if j.is_multiple_of(2) { 6.0 + a.sin() } else { a.cos() }),
+        }
+    }
+
+    /// Replays as FIFO runs them (a growing set per time, every earlier
+    /// time again), with a bound that holds a handful of maps: every
+    /// result equals the uncached update bit for bit, and the bound holds.
+    #[test]
+    fn cached_updates_are_the_uncached_ones_bit_for_bit_within_the_bound() {
+        let (g, s) = (cache_grid(), specs());
+        let cells = g.cells();
+        for limit in [0, 3 * sum_bytes(cells), super::super::map_cache::DEFAULT_BYTES] {
+            let mut cache = MapCache::new(limit);
+            for k in 1..=8u32 {
+                for t in 1..=k {
+                    // Time t holds the pairs of robots 0..=(k - t), shuffled.
+                    let mut set: Vec<Observation<'_>> =
+                        (0..=(k - t) as usize).map(|j| obs(&s, j, t)).collect();
+                    let n = set.len();
+                    set.rotate_left(k as usize % n);
+                    let (mut cached, mut plain) = (Pdf::uniform(&g), Pdf::uniform(&g));
+                    update_cached(&mut cached, &g, &set, Some((&mut cache, t)))
+                        .expect("consistent");
+                    update(&mut plain, &g, &set).expect("consistent");
+                    let bits =
+                        |p: &Pdf| p.as_slice().iter().map(|m| m.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&cached), bits(&plain), "limit {limit}, step {k}, time {t}");
+                    let (_, bytes) = cache.size();
+                    assert!(bytes <= limit.max(sum_bytes(cells)), "{bytes} > {limit}");
+                }
+            }
+        }
     }
 }

@@ -48,6 +48,11 @@ impl Cov2 {
         Some(Cov2 { a, b, c, det })
     }
 
+    /// The determinant.
+    pub(crate) fn det(&self) -> f64 {
+        self.det
+    }
+
     /// The quadratic form `d' S^-1 d`.
     pub(crate) fn mahalanobis2(&self, dx: f64, dy: f64) -> f64 {
         (self.c * dx * dx - 2.0 * self.b * dx * dy + self.a * dy * dy) / self.det
