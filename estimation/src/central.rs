@@ -84,8 +84,7 @@ mod tests {
     use protocol::{GridSpec, Vec2};
 
     fn grid() -> Grid {
-        Grid::new(GridSpec { x_min: 0.0, x_max: 10.0, y_min: 0.0, y_max: 10.0, nx: 10, ny: 10 })
-            .unwrap()
+        Grid::new(GridSpec { x_min: 0.0, x_max: 10.0, y_min: 0.0, y_max: 10.0, nx: 10, ny: 10 }).unwrap()
     }
 
     /// Fusing two robots' readings at once equals the update with both, the
@@ -93,18 +92,12 @@ mod tests {
     #[test]
     fn a_step_fuses_each_targets_readings_of_every_pair() {
         let g = grid();
-        let spec = SensorSpec {
-            model: SensorModel::Range { sigma: 1.0 },
-            domain: SensorDomain::default(),
-        };
+        let spec = SensorSpec { model: SensorModel::Range { sigma: 1.0 }, domain: SensorDomain::default() };
         let mut cf = CentralFilter::new(&g, &[TargetModel::STATIC; 2], &Pdf::uniform(&g)).unwrap();
         let a = [TargetReading { target: 0, reading: Reading::Scalar(4.0) }];
         let b = [TargetReading { target: 0, reading: Reading::Scalar(6.0) }];
         let (pa, pb) = (Pose { x: 1.0, y: 1.0, theta: 0.0 }, Pose { x: 9.0, y: 9.0, theta: 0.0 });
-        let pairs = [
-            SensedPair { spec: &spec, pose: pa, readings: &a },
-            SensedPair { spec: &spec, pose: pb, readings: &b },
-        ];
+        let pairs = [SensedPair { spec: &spec, pose: pa, readings: &a }, SensedPair { spec: &spec, pose: pb, readings: &b }];
         assert_eq!(cf.step(1, &pairs), vec![false, false]);
 
         let mut expected = Pdf::uniform(&g);

@@ -7,9 +7,9 @@
 
 use protocol::agent_to_agent::{Pair, Payload};
 use protocol::model::EstimatorKind;
+use protocol::{Step, TargetId};
 use protocol::orchestrator_to_agent::AgentSpec;
 use protocol::sensor::SensorSpec;
-use protocol::{Step, TargetId};
 
 use crate::central::{CentralFilter, SensedPair};
 use crate::dbf::StepError;
@@ -36,8 +36,7 @@ pub struct Cbdf {
 
 impl Cbdf {
     pub fn new(spec: &AgentSpec, grid: &Grid) -> Result<Self, CbdfError> {
-        let sensor =
-            *spec.sensors.get(usize::from(spec.agent)).ok_or(CbdfError::NoSensor(spec.agent))?;
+        let sensor = *spec.sensors.get(usize::from(spec.agent)).ok_or(CbdfError::NoSensor(spec.agent))?;
         let prior = crate::filter::prior::prior_pdf(grid, &spec.prior)?;
         let own = CentralFilter::new(grid, &spec.targets, &prior)?;
         Ok(Self { sensor, rounds: spec.cbdf_rounds, own })
@@ -51,9 +50,7 @@ impl Cbdf {
         for (t, pdf) in self.own.posteriors_mut().enumerate() {
             let mut sum = pdf.as_slice().to_vec();
             let cells = sum.len();
-            for theirs in
-                received.iter().filter_map(|pdfs| pdfs.get(t)).filter(|p| p.len() == cells)
-            {
+            for theirs in received.iter().filter_map(|pdfs| pdfs.get(t)).filter(|p| p.len() == cells) {
                 for (a, b) in sum.iter_mut().zip(theirs) {
                     *a += b;
                 }
@@ -76,15 +73,8 @@ impl Estimator for Cbdf {
         EstimatorKind::Cbdf
     }
 
-    fn step(
-        &mut self,
-        k: Step,
-        own: &Pair,
-        _received: &[&Payload],
-    ) -> Result<Vec<bool>, StepError> {
-        Ok(self
-            .own
-            .step(k, &[SensedPair { spec: &self.sensor, pose: own.pose, readings: &own.readings }]))
+    fn step(&mut self, k: Step, own: &Pair, _received: &[&Payload]) -> Result<Vec<bool>, StepError> {
+        Ok(self.own.step(k, &[SensedPair { spec: &self.sensor, pose: own.pose, readings: &own.readings }]))
     }
 
     fn payload(&self) -> Option<Payload> {
@@ -122,8 +112,7 @@ mod tests {
     use protocol::GridSpec;
 
     fn grid() -> Grid {
-        Grid::new(GridSpec { x_min: 0.0, x_max: 4.0, y_min: 0.0, y_max: 1.0, nx: 4, ny: 1 })
-            .unwrap()
+        Grid::new(GridSpec { x_min: 0.0, x_max: 4.0, y_min: 0.0, y_max: 1.0, nx: 4, ny: 1 }).unwrap()
     }
 
     fn cbdf(rounds: u32) -> Cbdf {
@@ -134,8 +123,7 @@ mod tests {
                 domain: protocol::sensor::SensorDomain::default(),
             },
             rounds,
-            own: CentralFilter::new(&g, &[protocol::model::TargetModel::STATIC], &Pdf::uniform(&g))
-                .unwrap(),
+            own: CentralFilter::new(&g, &[protocol::model::TargetModel::STATIC], &Pdf::uniform(&g)).unwrap(),
         }
     }
 

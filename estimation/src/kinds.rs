@@ -11,8 +11,8 @@ use crate::consensus::{Cbdf, CbdfError};
 use crate::dbf::{BuildError, FifoDbf, Incoming, LifoDbf, StepError};
 use crate::estimator::Estimator;
 use crate::filter::grid::Grid;
-use crate::filter::pdf::Pdf;
 use crate::filter::prior::mixture_weights;
+use crate::filter::pdf::Pdf;
 
 use crate::filter::{BayesFilter, GridFilter, ParticleFilter, ParticleParams, DEFAULT_PARTICLES};
 
@@ -39,39 +39,23 @@ const FIFO_PF_STREAM: u64 = 0xA54F_F53A_5F1D_36F1;
 ///
 /// The particle-filter kinds run [`DEFAULT_PARTICLES`] particles per
 /// target until the scenario says how many.
-pub fn build(
-    kind: EstimatorKind,
-    spec: &AgentSpec,
-    grid: &Grid,
-) -> Result<Box<dyn Estimator>, EstimatorError> {
+pub fn build(kind: EstimatorKind, spec: &AgentSpec, grid: &Grid) -> Result<Box<dyn Estimator>, EstimatorError> {
     let particles = |stream| ParticleParams::new(DEFAULT_PARTICLES, spec.seed, spec.agent, stream);
     Ok(match kind {
         EstimatorKind::Cbdf => Box::new(Cbdf::new(spec, grid)?),
         EstimatorKind::Lifo => Box::new(Lifo { dbf: lifo::<GridFilter>(spec, grid, &())?, kind }),
         EstimatorKind::Fifo => Box::new(Fifo { dbf: fifo::<GridFilter>(spec, grid, &())?, kind }),
-        EstimatorKind::LifoPf => Box::new(Lifo {
-            dbf: lifo::<ParticleFilter>(spec, grid, &particles(LIFO_PF_STREAM))?,
-            kind,
-        }),
-        EstimatorKind::FifoPf => Box::new(Fifo {
-            dbf: fifo::<ParticleFilter>(spec, grid, &particles(FIFO_PF_STREAM))?,
-            kind,
-        }),
+        EstimatorKind::LifoPf => {
+            Box::new(Lifo { dbf: lifo::<ParticleFilter>(spec, grid, &particles(LIFO_PF_STREAM))?, kind })
+        }
+        EstimatorKind::FifoPf => {
+            Box::new(Fifo { dbf: fifo::<ParticleFilter>(spec, grid, &particles(FIFO_PF_STREAM))?, kind })
+        }
     })
 }
 
-fn lifo<F: BayesFilter>(
-    spec: &AgentSpec,
-    grid: &Grid,
-    params: &F::Params,
-) -> Result<LifoDbf<F>, BuildError> {
-    let mut lifo = LifoDbf::with_filter(
-        spec.agent,
-        grid.clone(),
-        spec.sensors.clone(),
-        spec.targets.clone(),
-        params,
-    )?;
+fn lifo<F: BayesFilter>(spec: &AgentSpec, grid: &Grid, params: &F::Params) -> Result<LifoDbf<F>, BuildError> {
+    let mut lifo = LifoDbf::with_filter(spec.agent, grid.clone(), spec.sensors.clone(), spec.targets.clone(), params)?;
     for_each_prior(spec, grid, |t, w| lifo.set_prior(t, w))?;
     Ok(lifo)
 }
@@ -85,15 +69,10 @@ fn for_each_prior(
 ) -> Result<(), BuildError> {
     let Prior::Mixture(components) = &spec.prior else { return Ok(()) };
     let weights = mixture_weights(grid, components);
-    (0..spec.targets.len())
-        .try_for_each(|t| set(TargetId::try_from(t).unwrap_or(TargetId::MAX), weights.clone()))
+    (0..spec.targets.len()).try_for_each(|t| set(TargetId::try_from(t).unwrap_or(TargetId::MAX), weights.clone()))
 }
 
-fn fifo<F: BayesFilter>(
-    spec: &AgentSpec,
-    grid: &Grid,
-    params: &F::Params,
-) -> Result<FifoDbf<F>, BuildError> {
+fn fifo<F: BayesFilter>(spec: &AgentSpec, grid: &Grid, params: &F::Params) -> Result<FifoDbf<F>, BuildError> {
     let mut fifo = FifoDbf::with_filter(
         spec.agent,
         grid.clone(),
@@ -235,8 +214,8 @@ mod tests {
             previous_last_step: 0,
             cbdf_rounds: 10,
             limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
-            prior: protocol::planning::Prior::Uniform,
-            mission: None,
+        prior: protocol::planning::Prior::Uniform,
+        mission: None,
         }
     }
 
@@ -248,8 +227,8 @@ mod tests {
     fn builds_both_kinds_and_fifo_speaks_fifo() {
         let s = spec(0, FifoOptions::default(), 1);
         let grid = Grid::new(s.grid).expect("valid grid");
-        let mut peer =
-            build(EstimatorKind::Fifo, &spec(1, FifoOptions::default(), 1), &grid).expect("builds");
+        let mut peer = build(EstimatorKind::Fifo, &spec(1, FifoOptions::default(), 1), &grid)
+            .expect("builds");
         let mut fifo = build(EstimatorKind::Fifo, &s, &grid).expect("builds");
         let lifo = build(EstimatorKind::Lifo, &s, &grid).expect("builds");
         assert_eq!((fifo.kind(), lifo.kind()), (EstimatorKind::Fifo, EstimatorKind::Lifo));

@@ -23,13 +23,13 @@ use protocol::{AgentId, Pose, Step, TargetId};
 
 use super::chain::{Chain, Plan};
 use super::error::{BuildError, StepError};
+use super::team::check_team;
 use super::fifo::FifoBuffer;
 pub use super::fifo_outcome::{FifoLosses, FifoOutcome, Incoming};
 use super::intake::Fusable;
 use super::replay::observations;
-use super::team::check_team;
-use super::track_list::TrackList;
 use crate::filter::bayes::predict_update;
+use super::track_list::TrackList;
 use crate::filter::{BayesFilter, Grid, GridFilter, Pdf};
 
 /// How many of the latest times keep their PDFs between steps by default
@@ -188,11 +188,7 @@ impl<F: BayesFilter> FifoDbf<F> {
     /// robot that comes back leaves the list, files its own pairs and skips
     /// to what its rows say.
     pub fn set_gone(&mut self, gone: &[(AgentId, Step)]) {
-        self.gone = gone
-            .iter()
-            .copied()
-            .filter(|&(j, _)| j != self.own && usize::from(j) < self.sensors.len())
-            .collect();
+        self.gone = gone.iter().copied().filter(|&(j, _)| j != self.own && usize::from(j) < self.sensors.len()).collect();
     }
 
     /// How many of the latest times keep their PDFs between steps, so that
@@ -254,8 +250,7 @@ impl<F: BayesFilter> FifoDbf<F> {
         let mut dirty = k;
         // The first step may come after `first_step` too (the process was
         // not ready in time for it).
-        let gap =
-            if self.last_step > 0 { self.last_step + 1..k } else { self.first_step.min(k)..k };
+        let gap = if self.last_step > 0 { self.last_step + 1..k } else { self.first_step.min(k)..k };
         for t in gap.chain(std::iter::once(k)) {
             let pair = if t == k {
                 own.clone()
@@ -271,8 +266,7 @@ impl<F: BayesFilter> FifoDbf<F> {
         self.last_step = k;
         for (j, last) in self.gone.clone() {
             let from = last.max(self.stored_time) + 1;
-            let silent: Vec<Pair> =
-                (from..=k).filter(|&t| !self.buffer.has(j, t)).map(|t| empty_pair(j, t)).collect();
+            let silent: Vec<Pair> = (from..=k).filter(|&t| !self.buffer.has(j, t)).map(|t| empty_pair(j, t)).collect();
             if let Ok(new) = self.buffer.merge(&silent) {
                 dirty = new.into_iter().fold(dirty, Step::min);
             }

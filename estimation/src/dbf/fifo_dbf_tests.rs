@@ -296,9 +296,7 @@ fn a_robot_gone_for_good_stops_holding_the_others_back() {
     let n = 3;
     let options = FifoOptions::default();
     let run = |tell: bool| {
-        let mut f: Vec<FifoDbf> = (0..n)
-            .map(|i| filter(i as AgentId, n, vec![TargetModel::STATIC], options, 1))
-            .collect();
+        let mut f: Vec<FifoDbf> = (0..n).map(|i| filter(i as AgentId, n, vec![TargetModel::STATIC], options, 1)).collect();
         let mut sent: Vec<(Vec<Pair>, Vec<TrackRow>)> = f.iter().map(|x| x.outgoing()).collect();
         let mut peak = 0;
         for k in 1..=40 {
@@ -308,16 +306,9 @@ fn a_robot_gone_for_good_stops_holding_the_others_back() {
             let gone: Vec<(AgentId, Step)> = if tell && k > 4 { vec![(2, 4)] } else { vec![] };
             let mut next = sent.clone();
             for i in 0..alive {
-                let neighbours: Vec<usize> =
-                    [i.wrapping_sub(1), i + 1].into_iter().filter(|&j| j < heard).collect();
-                let inc: Vec<Incoming<'_>> = if k == 1 {
-                    vec![]
-                } else {
-                    neighbours
-                        .iter()
-                        .map(|&j| Incoming { pairs: &sent[j].0, track_list: &sent[j].1 })
-                        .collect()
-                };
+                let neighbours: Vec<usize> = [i.wrapping_sub(1), i + 1].into_iter().filter(|&j| j < heard).collect();
+                let inc: Vec<Incoming<'_>> =
+                    if k == 1 { vec![] } else { neighbours.iter().map(|&j| Incoming { pairs: &sent[j].0, track_list: &sent[j].1 }).collect() };
                 f[i].set_gone(&gone);
                 f[i].step(k, pair(i as AgentId, k, &[]), &inc).expect("runs");
                 next[i] = f[i].outgoing();

@@ -17,11 +17,11 @@ use protocol::sensor::SensorSpec;
 use protocol::{AgentId, Step, TargetId};
 
 use super::error::{BuildError, StepError};
+use super::team::check_team;
 use super::history::History;
 use super::intake::Fusable;
 use super::lifo::LifoBuffer;
 use super::replay::{observations, Track};
-use super::team::check_team;
 use crate::filter::bayes::predict_update;
 use crate::filter::{BayesFilter, Grid, GridFilter, Pdf};
 

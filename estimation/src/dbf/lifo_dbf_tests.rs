@@ -64,7 +64,10 @@ fn static_targets_lose_nothing_to_lateness() {
     f.step(7, pair(0, 7, (1.0, 1.0), &[]), &[&cb]).expect("runs");
     assert_eq!(f.losses(), Losses::default());
     let p = f.posterior(0).expect("one target");
-    assert!(p.as_slice().iter().any(|&m| (m - p.as_slice()[0]).abs() > 1e-6), "reading was fused");
+    assert!(
+        p.as_slice().iter().any(|&m| (m - p.as_slice()[0]).abs() > 1e-6),
+        "reading was fused"
+    );
 }
 
 #[test]
@@ -120,8 +123,14 @@ fn divergence_is_flagged_and_the_pdf_kept() {
 fn refuses_bad_steps_and_bad_buffers() {
     let sensors = vec![range(1.0, None); 2];
     let mut f = LifoDbf::new(1, grid(), sensors, vec![TargetModel::STATIC]).expect("valid");
-    assert!(matches!(f.step(1, pair(0, 1, (0.0, 0.0), &[]), &[]), Err(StepError::OwnPair { .. })));
-    assert!(matches!(f.step(1, pair(1, 2, (0.0, 0.0), &[]), &[]), Err(StepError::OwnPair { .. })));
+    assert!(matches!(
+        f.step(1, pair(0, 1, (0.0, 0.0), &[]), &[]),
+        Err(StepError::OwnPair { .. })
+    ));
+    assert!(matches!(
+        f.step(1, pair(1, 2, (0.0, 0.0), &[]), &[]),
+        Err(StepError::OwnPair { .. })
+    ));
     f.step(2, pair(1, 2, (0.0, 0.0), &[]), &[]).expect("steps may skip");
     assert_eq!(
         f.step(2, pair(1, 2, (0.0, 0.0), &[]), &[]),

@@ -30,11 +30,11 @@ pub mod track_list;
 #[cfg(test)]
 mod fifo_tests;
 #[cfg(test)]
-mod lifo_tests;
-#[cfg(test)]
 mod pf_tests;
 #[cfg(test)]
 mod testkit;
+#[cfg(test)]
+mod lifo_tests;
 
 pub use error::{BufferError, BuildError, StepError};
 pub use fifo::FifoBuffer;

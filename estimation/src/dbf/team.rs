@@ -9,11 +9,7 @@ use crate::sensor::validate;
 /// Checks that robot `own` is one of a team with these sensors, that the
 /// team and the targets fit their ids, and that every sensor is usable.
 /// Returns the team's size.
-pub(crate) fn check_team(
-    own: AgentId,
-    sensors: &[SensorSpec],
-    targets: usize,
-) -> Result<usize, BuildError> {
+pub(crate) fn check_team(own: AgentId, sensors: &[SensorSpec], targets: usize) -> Result<usize, BuildError> {
     let n = sensors.len();
     if n == 0 {
         return Err(BuildError::NoAgents);

@@ -50,18 +50,10 @@ mod tests {
     #[test]
     fn a_mixture_puts_its_mass_near_its_means() {
         let g = grid();
-        let comp = |w, x, y| PriorComponent {
-            weight: w,
-            mean: Vec2::new(x, y),
-            cov: [0.5, 0.0, 0.0, 0.5],
-        };
-        let pdf = prior_pdf(&g, &Prior::Mixture(vec![comp(0.75, 2.0, 2.0), comp(0.25, 8.0, 8.0)]))
-            .expect("mass");
+        let comp = |w, x, y| PriorComponent { weight: w, mean: Vec2::new(x, y), cov: [0.5, 0.0, 0.0, 0.5] };
+        let pdf = prior_pdf(&g, &Prior::Mixture(vec![comp(0.75, 2.0, 2.0), comp(0.25, 8.0, 8.0)])).expect("mass");
         let near = |cx: f64, cy: f64| -> f64 {
-            (0..g.cells())
-                .filter(|&i| g.center(i).dist(Vec2::new(cx, cy)) < 2.5)
-                .map(|i| pdf.mass(i))
-                .sum()
+            (0..g.cells()).filter(|&i| g.center(i).dist(Vec2::new(cx, cy)) < 2.5).map(|i| pdf.mass(i)).sum()
         };
         assert!((near(2.0, 2.0) - 0.75).abs() < 0.01, "{}", near(2.0, 2.0));
         assert!((near(8.0, 8.0) - 0.25).abs() < 0.01, "{}", near(8.0, 8.0));
@@ -69,8 +61,7 @@ mod tests {
 
     #[test]
     fn a_mixture_off_the_field_is_refused() {
-        let far =
-            PriorComponent { weight: 1.0, mean: Vec2::new(1e4, 1e4), cov: [1.0, 0.0, 0.0, 1.0] };
+        let far = PriorComponent { weight: 1.0, mean: Vec2::new(1e4, 1e4), cov: [1.0, 0.0, 0.0, 1.0] };
         assert!(prior_pdf(&grid(), &Prior::Mixture(vec![far])).is_err());
     }
 }
