@@ -177,8 +177,33 @@ fn die_with_orchestrator(cmd: &mut Command) {
             if u32::try_from(libc::getppid()).ok() != Some(orchestrator) {
                 return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
             }
+            close_on_exec_from(3);
             Ok(())
         });
+    }
+}
+
+/// Marks every descriptor from `first` on close-on-exec, in a forked child.
+/// iceoryx2 opens its port-tag and service files without `O_CLOEXEC`, so
+/// each agent inherited the orchestrator's (over 400 at 64 agents) and
+/// kept the orchestrator's port-tag locks held. The child's stdio (0-2) is
+/// left alone. Only system calls: async-signal-safe.
+fn close_on_exec_from(first: libc::c_uint) {
+    // SAFETY: close_range with CLOSE_RANGE_CLOEXEC only sets a flag on
+    // descriptors; fcntl likewise. No memory is touched.
+    unsafe {
+        if libc::syscall(libc::SYS_close_range, first, libc::c_uint::MAX, libc::CLOSE_RANGE_CLOEXEC) == 0 {
+            return;
+        }
+        // Kernels before 5.11: one descriptor at a time, up to the limit.
+        let mut limit: libc::rlimit = std::mem::zeroed();
+        let last = if libc::getrlimit(libc::RLIMIT_NOFILE, &mut limit) == 0 { limit.rlim_cur.min(1 << 20) } else { 1 << 16 };
+        for fd in first as libc::c_int..last as libc::c_int {
+            let flags = libc::fcntl(fd, libc::F_GETFD);
+            if flags >= 0 {
+                libc::fcntl(fd, libc::F_SETFD, flags | libc::FD_CLOEXEC);
+            }
+        }
     }
 }
 
