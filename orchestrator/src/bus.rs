@@ -2,9 +2,10 @@
 //! wake notifier and a report subscriber, plus one listener that every
 //! agent's report wakes. Signals stay with tokio (SignalHandlingMode::Disabled).
 
+use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
-use transport::iox::{self, BytesPublisher, BytesSubscriber, SendError, SetupError, Svc};
+use transport::iox::{self, BytesSubscriber, Outbox, SendError, SetupError, Svc};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
@@ -12,7 +13,9 @@ use protocol::orchestrator_to_agent::TransportLimits;
 use protocol::{service, AgentId, SwarmId};
 
 struct AgentPorts {
-    commands: BytesPublisher,
+    /// In a cell so that sending keeps `&self` (an outbox replaces its
+    /// publisher when a command outgrows it).
+    commands: RefCell<Outbox>,
     wake: Notifier<Svc>,
     reports: BytesSubscriber,
 }
@@ -36,7 +39,7 @@ impl Bus {
             // agent happens to start first.
             iox::bytes_service(&node, &service::agent_buffer(swarm, id), n, n.saturating_sub(1), limits)?;
             agents.push(AgentPorts {
-                commands: iox::publisher(&node, &service::agent_command(swarm, id), n, 1, limits)?,
+                commands: RefCell::new(Outbox::open(&node, &service::agent_command(swarm, id), n, 1, limits)?),
                 wake: iox::notifier(&node, &service::agent_wake(swarm, id), n, n)?,
                 reports: iox::subscriber(&node, &service::agent_report(swarm, id), n, 1, limits)?,
             });
@@ -53,7 +56,7 @@ impl Bus {
         let Some(ports) = self.agents.get(usize::from(agent)) else {
             return Err(SendError::Send(format!("no agent {agent}")));
         };
-        iox::send_bytes(&ports.commands, bytes)?;
+        ports.commands.borrow_mut().send(bytes)?;
         ports.wake.notify().map_err(|e| SendError::Send(format!("{e:?}")))?;
         Ok(())
     }

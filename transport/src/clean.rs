@@ -1,7 +1,9 @@
 //! Finding and removing what dead runs left in shared memory. Every
 //! iceoryx2 file of a run carries the prefix `swarm_<id>_`, so leftovers
-//! are found by name; a run counts as dead when none of its nodes belongs
-//! to a living process.
+//! are found by name (segments directly in `/dev/shm`, node and service
+//! files in the run's own folder under [`iox::ROOT`], or in
+//! `/tmp/iceoryx2` for runs of earlier versions); a run counts as dead when
+//! none of its nodes belongs to a living process.
 //!
 //! Each run is judged and cleaned on its own: one that cannot be (its
 //! nodes cannot be read, a file will not go) is reported with the reason
@@ -16,8 +18,14 @@ use crate::iox;
 use iceoryx2::prelude::*;
 use protocol::SwarmId;
 
-/// Where iceoryx2 keeps its files.
+/// Where iceoryx2 keeps its files: `/dev/shm` holds [`iox::ROOT`] too.
 const ROOTS: [&str; 2] = ["/dev/shm", "/tmp/iceoryx2"];
+
+/// The run folders' parent, relative to a root (see [`iox::run_root`]).
+fn runs_folder(root: &Path) -> PathBuf {
+    let name = Path::new(iox::ROOT).file_name().unwrap_or_default();
+    root.join(name)
+}
 
 /// How often a run's nodes are read before it is given up on: a node that
 /// its process is removing at that moment (its files go one by one) reads
@@ -151,24 +159,32 @@ pub fn liveness(swarm: SwarmId) -> Result<Liveness, CleanError> {
 }
 
 fn read_nodes(swarm: SwarmId) -> Result<Liveness, CleanError> {
-    let config = iox::config(swarm).map_err(|e| CleanError::Inspect { swarm, reason: e.to_string() })?;
+    let inspect = |e: iox::SetupError| CleanError::Inspect { swarm, reason: e.to_string() };
+    // A run of an earlier version keeps its nodes under iceoryx2's default
+    // root; one still running must not be taken for dead.
     let (mut alive, mut unknown) = (0usize, Vec::new());
-    Node::<iox::Svc>::list(&config, |state| {
-        match &state {
-            NodeState::Alive(_) => alive += 1,
-            NodeState::Dead(_) => {}
-            NodeState::Inaccessible(id) => unknown.push(format!("node {} is not readable by this user", id.value())),
-            NodeState::Undefined(id) => unknown.push(format!("node {} is in an undefined state", id.value())),
-        }
-        CallbackProgression::Continue
-    })
-    .map_err(|e| CleanError::Inspect { swarm, reason: format!("listing them failed ({e:?})") })?;
+    for config in [iox::config(swarm).map_err(inspect)?, iox::legacy_config(swarm).map_err(inspect)?] {
+        list_nodes(swarm, &config, &mut alive, &mut unknown)?;
+    }
     match (alive, unknown.first()) {
         // A live node settles it, whatever the others are.
         (1.., _) => Ok(Liveness::Alive),
         (0, Some(reason)) => Err(CleanError::Unknown { swarm, reason: reason.clone() }),
         (0, None) => Ok(Liveness::Dead),
     }
+}
+
+fn list_nodes(swarm: SwarmId, config: &Config, alive: &mut usize, unknown: &mut Vec<String>) -> Result<(), CleanError> {
+    Node::<iox::Svc>::list(config, |state| {
+        match &state {
+            NodeState::Alive(_) => *alive += 1,
+            NodeState::Dead(_) => {}
+            NodeState::Inaccessible(id) => unknown.push(format!("node {} is not readable by this user", id.value())),
+            NodeState::Undefined(id) => unknown.push(format!("node {} is in an undefined state", id.value())),
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| CleanError::Inspect { swarm, reason: format!("listing them failed ({e:?})") })
 }
 
 /// Files of one run that went, and the ones that would not.
@@ -194,11 +210,21 @@ fn remove_files(roots: &[&Path], swarm: SwarmId) -> Removal {
         }
     }
     // iceoryx2 keeps a node's files in a folder named by the node id alone
-    // (`/tmp/iceoryx2/nodes/<id>/`), which no prefix finds; it goes once
-    // the run's files in it are gone. `remove_dir` takes only empty ones,
-    // and never a root or the shared `nodes`/`services` folders.
+    // (`<root>/nodes/<id>/`), which no prefix finds; it goes once the
+    // run's files in it are gone. `remove_dir` takes only empty ones, and
+    // never a root or the shared `nodes`/`services` folders.
     for dir in parents {
-        if dir.parent().is_some_and(|p| roots.iter().any(|r| p.parent() == Some(*r))) {
+        let in_nodes = dir.parent().is_some_and(|p| p.file_name().is_some_and(|n| n == "nodes"));
+        if in_nodes && roots.iter().any(|r| dir.starts_with(r) && dir != *r) {
+            let _ = std::fs::remove_dir(&dir);
+        }
+    }
+    // The run's own folder (named by the bare id, so no prefix finds it
+    // either) and its emptied `nodes` and `services`; anything else left
+    // in it keeps it.
+    for root in roots {
+        let folder = runs_folder(root).join(swarm.to_string());
+        for dir in [folder.join("nodes"), folder.join("services"), folder.clone()] {
             let _ = std::fs::remove_dir(&dir);
         }
     }
@@ -235,7 +261,30 @@ fn clean_in(roots: &[&Path], mut liveness: impl FnMut(SwarmId) -> Result<Livenes
             }
         }
     }
+    sweep_empty_run_folders(roots);
     report
+}
+
+/// Run folders that hold no file any more (their run's last process removed
+/// every file but could not remove the folders): only empty folders go.
+fn sweep_empty_run_folders(roots: &[&Path]) {
+    for root in roots {
+        let Ok(entries) = std::fs::read_dir(runs_folder(root)) else { continue };
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.len() == 16 && u64::from_str_radix(&name, 16).is_ok() {
+                let folder = entry.path();
+                if let Ok(nodes) = std::fs::read_dir(folder.join("nodes")) {
+                    for node in nodes.flatten() {
+                        let _ = std::fs::remove_dir(node.path());
+                    }
+                }
+                for dir in [folder.join("nodes"), folder.join("services"), folder] {
+                    let _ = std::fs::remove_dir(&dir);
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -311,6 +360,30 @@ mod tests {
         assert!(dir.0.join("iox/nodes/2").exists() && dir.0.join("iox/services").exists());
         assert!(report.to_string().contains("removed run 0000000000000001: 3 file(s)"), "{report}");
         assert!(report.to_string().contains("1 run(s) could not be cleaned"), "{report}");
+    }
+
+    #[test]
+    fn a_run_folder_goes_with_its_files_and_others_stay() {
+        let dir = Roots::new("folder");
+        let (dead, alive, empty) = (SwarmId(4), SwarmId(5), SwarmId(6));
+        let runs = dir.0.join("shm").join(runs_folder(Path::new("")));
+        for s in [dead, alive, empty] {
+            let folder = runs.join(s.to_string());
+            std::fs::create_dir_all(folder.join("nodes/77")).unwrap();
+            std::fs::create_dir_all(folder.join("services")).unwrap();
+            if s != empty {
+                std::fs::write(folder.join(format!("nodes/77/swarm_{s}_node.details")), b"n").unwrap();
+                std::fs::write(folder.join(format!("services/swarm_{s}_x.service")), b"s").unwrap();
+            }
+        }
+        let paths = dir.paths();
+        let roots: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
+        let report = clean_in(&roots, |s| Ok(if s == alive { Liveness::Alive } else { Liveness::Dead }));
+        assert_eq!(report.runs_removed, [(dead, 2)]);
+        assert!(!runs.join(dead.to_string()).exists(), "the dead run's folder stayed");
+        assert!(!runs.join(empty.to_string()).exists(), "an emptied run folder stayed");
+        assert_eq!(files_in(&roots, alive).len(), 2);
+        assert!(runs.exists());
     }
 
     #[test]

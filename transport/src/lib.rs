@@ -1,8 +1,9 @@
 //! How the swarm's bytes move. An agent sees only the [`Transport`] trait,
 //! so tests can run agents in-process ([`memory`]); the shipped binaries use
-//! iceoryx2 shared memory ([`ports::IoxPorts`] for an agent, [`iox`] for the
-//! orchestrator's bus), one process per agent, and [`clean`] removes what
-//! dead runs left behind.
+//! iceoryx2 shared memory ([`ports::IoxPorts`] for an agent, or
+//! [`ports::OrchestratorSide`] alone for one whose peers are reached some
+//! other way; [`iox`] for the orchestrator's bus), one process per agent,
+//! and [`clean`] removes what dead runs left behind.
 //!
 //! The transport moves bytes and says which service they came on; decoding,
 //! validation and link gating happen above it, in the agent's inbox.

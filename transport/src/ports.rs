@@ -1,66 +1,71 @@
-//! The agent's iceoryx2 ports: its own buffer publisher, a subscriber on
-//! every other agent's buffer, its command subscriber and wake listener, and
-//! its report publisher with a notifier that wakes the orchestrator.
+//! The agent's iceoryx2 ports: its own buffer publisher and a subscriber on
+//! every other agent's buffer (the peer side), and the orchestrator side -
+//! its command subscriber and wake listener, its report publisher with a
+//! notifier that wakes the orchestrator. Notifiers on peers' wake services
+//! (only consensus rounds wake peers) are opened on first use.
 
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::NodeWaitFailure;
-use iceoryx2::port::listener::ListenerWaitError;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use protocol::orchestrator_to_agent::TransportLimits;
 use protocol::{service, AgentId, SwarmId};
 
-use super::iox::{self, BytesPublisher, BytesSubscriber, Svc};
+use super::iox::{self, BytesSubscriber, Outbox, Svc};
 use super::{Arrival, Transport, TransportError, Wake};
 
-pub struct IoxPorts {
-    /// Held, not used: the ports live only as long as their node.
-    _node: Node<Svc>,
-    buffer: BytesPublisher,
-    peers: Vec<(AgentId, BytesSubscriber)>,
-    commands: BytesSubscriber,
-    wake: iceoryx2::port::listener::Listener<Svc>,
-    report: BytesPublisher,
-    orchestrator: iceoryx2::port::notifier::Notifier<Svc>,
-    /// Notifiers on every other agent's wake service, by agent id.
-    peer_wakes: Vec<(AgentId, iceoryx2::port::notifier::Notifier<Svc>)>,
-    pending: VecDeque<Vec<u8>>,
+/// Who handles SIGTERM, SIGINT and SIGHUP in the process that opens an
+/// agent's ports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Signals {
+    /// An agent process: the ports install the agent's termination flag,
+    /// and [`OrchestratorSide::next_command`] reports a request as
+    /// [`Wake::Terminate`].
+    Agent,
+    /// Someone else's (an agent as a thread of the orchestrator, whose
+    /// signals are tokio's): nothing is installed.
+    Leave,
 }
 
-impl IoxPorts {
-    /// Opens every port of agent `me` in a swarm of `n` agents. When this
-    /// returns, messages that any peer publishes reach this agent.
-    pub fn open(swarm: SwarmId, me: AgentId, n: usize, limits: &TransportLimits) -> Result<Self, TransportError> {
-        // Before iceoryx2 touches the dispositions: a SIGHUP ignored by
-        // whoever started us (nohup) stays ignored.
-        let hangup_ignored = termination::ignored(libc::SIGHUP);
-        let node = iox::node(swarm, &format!("agent-{me}"), SignalHandlingMode::HandleTerminationRequests)?;
-        // Makes iceoryx2 install its signal handlers now (it would do so
-        // lazily, at its first wait or shared-memory segment, over ours),
-        // then puts ours over its SIGTERM/SIGINT ones: it keeps only the
-        // last signal seen, so a SIGCONT after a SIGTERM (what systemd and
-        // `timeout` send) erased the termination request.
-        let requested_before = matches!(node.wait(Duration::ZERO), Err(NodeWaitFailure::TerminationRequest));
-        termination::install(!hangup_ignored)
-            .map_err(|e| iox::SetupError::Node(format!("cannot handle termination signals: {e}")))?;
-        if requested_before {
-            termination::request();
-        }
-        let others = n.saturating_sub(1);
-        let buffer = iox::publisher(&node, &service::agent_buffer(swarm, me), n, others, limits)?;
-        let mut peers = Vec::with_capacity(others);
-        let mut peer_wakes = Vec::with_capacity(others);
-        for peer in (0..n).filter_map(|p| AgentId::try_from(p).ok()).filter(|&p| p != me) {
-            let sub = iox::subscriber(&node, &service::agent_buffer(swarm, peer), n, others, limits)?;
-            peers.push((peer, sub));
-            peer_wakes.push((peer, iox::notifier(&node, &service::agent_wake(swarm, peer), n, n)?));
-        }
+/// An agent's orchestrator-facing ports, without any peer port: what an
+/// agent needs to take commands and send reports. [`IoxPorts`] is this plus
+/// the peer side; an agent run as a thread of another process (talking to
+/// its peers some other way) can open this alone.
+pub struct OrchestratorSide {
+    /// The agent's node; every port of the agent is created on it.
+    node: Node<Svc>,
+    commands: BytesSubscriber,
+    wake: Listener<Svc>,
+    report: Outbox,
+    orchestrator: Notifier<Svc>,
+    pending: VecDeque<Vec<u8>>,
+    swarm: SwarmId,
+    n: usize,
+}
+
+impl OrchestratorSide {
+    /// Opens the orchestrator-facing ports of agent `me` in a swarm of `n`
+    /// agents, on a node of its own named `agent-<me>`.
+    pub fn open(
+        swarm: SwarmId,
+        me: AgentId,
+        n: usize,
+        limits: &TransportLimits,
+        signals: Signals,
+    ) -> Result<Self, TransportError> {
+        let name = format!("agent-{me}");
+        let node = match signals {
+            Signals::Agent => agent_node(swarm, &name)?,
+            Signals::Leave => iox::node(swarm, &name, SignalHandlingMode::Disabled)?,
+        };
         let commands = iox::subscriber(&node, &service::agent_command(swarm, me), n, 1, limits)?;
         let wake = iox::listener(&node, &service::agent_wake(swarm, me), n, n)?;
-        let report = iox::publisher(&node, &service::agent_report(swarm, me), n, 1, limits)?;
+        let report = Outbox::open(&node, &service::agent_report(swarm, me), n, 1, limits)?;
         let orchestrator = iox::notifier(&node, &service::orchestrator_wake(swarm), n, n)?;
-        Ok(Self { _node: node, buffer, peers, commands, wake, report, orchestrator, peer_wakes, pending: VecDeque::new() })
+        Ok(Self { node, commands, wake, report, orchestrator, pending: VecDeque::new(), swarm, n })
     }
 
     fn take_commands(&mut self) {
@@ -68,13 +73,9 @@ impl IoxPorts {
         iox::drain(&self.commands, |bytes| pending.push_back(bytes));
     }
 
-    fn termination_requested(&self) -> bool {
-        termination::requested()
-    }
-}
-
-impl Transport for IoxPorts {
-    fn next_command(&mut self, timeout: Duration) -> Result<Wake, TransportError> {
+    /// Blocks until a command arrives, the timeout passes, or (with
+    /// [`Signals::Agent`]) a termination signal is received.
+    pub fn next_command(&mut self, timeout: Duration) -> Result<Wake, TransportError> {
         self.take_commands();
         if let Some(bytes) = self.pending.pop_front() {
             return Ok(Wake::Command(bytes));
@@ -84,7 +85,7 @@ impl Transport for IoxPorts {
         let deadline = Instant::now() + timeout;
         loop {
             let waited = self.wake.timed_wait(|_| {}, deadline.saturating_duration_since(Instant::now()));
-            if self.termination_requested() {
+            if termination::requested() {
                 return Ok(Wake::Terminate);
             }
             match waited {
@@ -105,6 +106,77 @@ impl Transport for IoxPorts {
         Ok(self.pending.pop_front().map_or(Wake::Idle, Wake::Command))
     }
 
+    /// Sends a message to the orchestrator and wakes it.
+    pub fn send_up(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        self.report.send(bytes)?;
+        self.orchestrator
+            .notify()
+            .map_err(|e| TransportError::Wait(format!("cannot wake the orchestrator: {e:?}")))?;
+        Ok(())
+    }
+
+    /// Waits until the agent is woken (a command, or a peer's wake) or the
+    /// timeout passes. Command notifications consumed here are not lost:
+    /// commands are read from their subscriber, not from the notifications.
+    pub fn wait(&self, timeout: Duration) {
+        let _ = self.wake.timed_wait(|_| {}, timeout);
+    }
+}
+
+/// The agent's node with the agent's signal handling in place.
+fn agent_node(swarm: SwarmId, name: &str) -> Result<Node<Svc>, TransportError> {
+    // Before iceoryx2 touches the dispositions: a SIGHUP ignored by
+    // whoever started us (nohup) stays ignored.
+    let hangup_ignored = termination::ignored(libc::SIGHUP);
+    let node = iox::node(swarm, name, SignalHandlingMode::HandleTerminationRequests)?;
+    // Makes iceoryx2 install its signal handlers now (it would do so
+    // lazily, at its first wait or shared-memory segment, over ours),
+    // then puts ours over its SIGTERM/SIGINT ones: it keeps only the
+    // last signal seen, so a SIGCONT after a SIGTERM (what systemd and
+    // `timeout` send) erased the termination request.
+    let requested_before = matches!(node.wait(Duration::ZERO), Err(NodeWaitFailure::TerminationRequest));
+    termination::install(!hangup_ignored)
+        .map_err(|e| iox::SetupError::Node(format!("cannot handle termination signals: {e}")))?;
+    if requested_before {
+        termination::request();
+    }
+    Ok(node)
+}
+
+pub struct IoxPorts {
+    up: OrchestratorSide,
+    buffer: Outbox,
+    peers: Vec<(AgentId, BytesSubscriber)>,
+    /// Notifiers on other agents' wake services, by agent id, opened the
+    /// first time that agent is woken.
+    peer_wakes: BTreeMap<AgentId, Notifier<Svc>>,
+}
+
+impl IoxPorts {
+    /// Opens every port of agent `me` in a swarm of `n` agents. When this
+    /// returns, messages that any peer publishes reach this agent.
+    pub fn open(swarm: SwarmId, me: AgentId, n: usize, limits: &TransportLimits) -> Result<Self, TransportError> {
+        let up = OrchestratorSide::open(swarm, me, n, limits, Signals::Agent)?;
+        let others = n.saturating_sub(1);
+        let buffer = Outbox::open(&up.node, &service::agent_buffer(swarm, me), n, others, limits)?;
+        let mut peers = Vec::with_capacity(others);
+        for peer in (0..n).filter_map(|p| AgentId::try_from(p).ok()).filter(|&p| p != me) {
+            peers.push((peer, iox::subscriber(&up.node, &service::agent_buffer(swarm, peer), n, others, limits)?));
+        }
+        Ok(Self { up, buffer, peers, peer_wakes: BTreeMap::new() })
+    }
+
+    /// The ports that talk to the orchestrator.
+    pub fn orchestrator_side(&mut self) -> &mut OrchestratorSide {
+        &mut self.up
+    }
+}
+
+impl Transport for IoxPorts {
+    fn next_command(&mut self, timeout: Duration) -> Result<Wake, TransportError> {
+        self.up.next_command(timeout)
+    }
+
     fn drain_peers(&mut self) -> Vec<Arrival> {
         let mut out = Vec::new();
         for (owner, sub) in &self.peers {
@@ -114,30 +186,29 @@ impl Transport for IoxPorts {
     }
 
     fn broadcast(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        Ok(iox::send_bytes(&self.buffer, bytes)?)
+        Ok(self.buffer.send(bytes)?)
     }
 
     fn wake_peers(&mut self, peers: &[AgentId]) -> Result<(), TransportError> {
-        for (id, notifier) in &self.peer_wakes {
-            if peers.contains(id) {
-                notifier.notify().map_err(|e| TransportError::Wait(format!("cannot wake agent {id}: {e:?}")))?;
-            }
+        let (swarm, n) = (self.up.swarm, self.up.n);
+        for &id in peers {
+            let notifier = match self.peer_wakes.entry(id) {
+                std::collections::btree_map::Entry::Occupied(o) => o.into_mut(),
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(iox::notifier(&self.up.node, &service::agent_wake(swarm, id), n, n)?)
+                }
+            };
+            notifier.notify().map_err(|e| TransportError::Wait(format!("cannot wake agent {id}: {e:?}")))?;
         }
         Ok(())
     }
 
     fn wait_peers(&mut self, timeout: Duration) {
-        // Command notifications consumed here are not lost: commands are
-        // read from their subscriber, not from the notifications.
-        let _ = self.wake.timed_wait(|_| {}, timeout);
+        self.up.wait(timeout);
     }
 
     fn send_up(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        iox::send_bytes(&self.report, bytes)?;
-        self.orchestrator
-            .notify()
-            .map_err(|e| TransportError::Wait(format!("cannot wake the orchestrator: {e:?}")))?;
-        Ok(())
+        self.up.send_up(bytes)
     }
 }
 

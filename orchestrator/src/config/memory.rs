@@ -7,9 +7,10 @@
 //!
 //! Per agent process:
 //! - the process itself (measured, 1.5 MiB) and its transport ports: every
-//!   agent subscribes to every peer's buffer and holds a notifier for it,
-//!   about 800 KiB of iceoryx2 port state per peer (measured: 472 + 288 KiB
-//!   per peer, resident from the start). Quadratic in the swarm: the term
+//!   agent subscribes to every peer's buffer, about 96 KiB of iceoryx2
+//!   port state per peer (its subscriber, both ends of the connection, the
+//!   peer's segment mapped; measured 80-90 KiB per peer from 16 to 64
+//!   agents, resident from the start). Quadratic in the swarm: the term
 //!   that bounds large swarms.
 //! - the grid's cell centres (16 bytes a cell), once for the agent and once
 //!   per estimator;
@@ -29,12 +30,16 @@
 //!   and time not yet trimmed, counted as 24 times with trimming) and the
 //!   step's messages: the one it sends and every peer's, raw and decoded;
 //! - the report, with every PDF at a step that records them, built and
-//!   encoded;
-//! - the shared-memory samples its messages occupy (a power of two of at
-//!   least 4 KiB each; one in flight per subscriber and one being written,
-//!   tmpfs pages being allocated only when written).
+//!   encoded, and its publisher's segment (as the buffer's);
+//! - the shared memory of its messages: its buffer publisher's segment,
+//!   subscriber buffer + 2 samples of a power of two of at least 4 KiB
+//!   (`transport::iox::Outbox`; zeroed at creation, so resident; after
+//!   growing, the smaller segments it replaced for a few sends, at most as
+//!   much again), and the pages of every peer's message it reads;
 //!
-//! The orchestrator: its process and ports (measured: 1.1 MiB per agent),
+//! The orchestrator: its process and ports (measured: 130-200 KiB per
+//! agent; the pages of each agent's report it reads are counted with the
+//! reports),
 //! CF (the grid, a PDF per target, its recorded copy and a step's working
 //! set), every agent's report of a step that records PDFs (raw and
 //! decoded), and the link set of every step, which the scoreboard keeps.
@@ -65,12 +70,13 @@ use crate::scenario::Scenario;
 
 /// An agent with no peers on a tiny grid (measured).
 const AGENT_BASE: u64 = 3 * MIB / 2;
-/// An agent's subscriber and notifier for one peer (measured).
-const AGENT_PER_PEER: u64 = 800 * KIB;
+/// An agent's subscriber on one peer's buffer, with both ends of their
+/// connections (measured).
+const AGENT_PER_PEER: u64 = 96 * KIB;
 /// The orchestrator with no agents (measured).
 const ORCHESTRATOR_BASE: u64 = 2 * MIB;
 /// The orchestrator's ports and bookkeeping for one agent (measured).
-const ORCHESTRATOR_PER_AGENT: u64 = 1152 * KIB;
+const ORCHESTRATOR_PER_AGENT: u64 = 256 * KIB;
 /// A cell centre (`Vec2`).
 const CENTRE: u64 = 16;
 /// A PDF's mass per cell.
@@ -257,7 +263,7 @@ impl<'a> Estimator<'a> {
             terms.push(agent(
                 mul(&[peers, AGENT_PER_PEER]),
                 &robots,
-                format!("{} peers x 800 KiB of transport ports (a subscriber and a notifier each)", count(peers)),
+                format!("{} peers x 96 KiB of transport ports (a subscriber each)", count(peers)),
             ));
         }
         let grids = self.estimators + 1;
@@ -289,29 +295,40 @@ impl<'a> Estimator<'a> {
             ));
         }
         let round = if self.s.estimators.contains(&EstimatorKind::Cbdf) { mul(&[t, cells, MASS]) } else { 0 };
-        let peer_slice = slice(message.max(round));
+        let largest = message.max(round);
+        let samples = self.samples(peers);
         terms.push(agent(
-            mul(&[peers + 2, peer_slice]),
+            mul(&[samples, grown(slice(largest))]) + mul(&[peers, largest]),
             &robots,
-            format!("{} shared-memory samples x {} of the agent's messages", count(peers + 2), bytes(peer_slice)),
+            format!(
+                "shared memory: {} samples x {} of the agent's messages (and the smaller ones replaced), and the {} of each peer's it reads",
+                count(samples),
+                bytes(slice(largest)),
+                bytes(largest)
+            ),
         ));
 
         let pdfs = !self.s.pdf_steps.is_empty();
         let report_pdfs = if pdfs { mul(&[self.estimators, t, cells, MASS]) } else { 0 };
         let report = REPORT_BASE + mul(&[self.estimators, t, ESTIMATE]) + report_pdfs;
         let report_key = if pdfs { &pdf_key } else { &robots };
+        let samples = self.samples(1);
+        // Reports grow once, to their PDF steps' size: what the outbox
+        // replaced then holds the small ones.
+        let small = slice(report - report_pdfs);
+        let replaced = if small < slice(report) { small } else { 0 };
         terms.push(agent(
-            mul(&[2, report]) + mul(&[2, slice(report)]),
+            mul(&[2, report]) + mul(&[samples, slice(report) + replaced]),
             report_key,
             if pdfs {
                 format!(
-                    "a report with {} estimators x {} targets x {} cells x 8 bytes of PDFs, built, encoded and in 2 samples",
+                    "a report with {} estimators x {} targets x {} cells x 8 bytes of PDFs, built, encoded and in {samples} samples",
                     self.estimators,
                     count(t),
                     count(cells)
                 )
             } else {
-                "a report, built, encoded and in 2 samples".into()
+                format!("a report, built, encoded and in {samples} samples")
             },
         ));
 
@@ -319,7 +336,7 @@ impl<'a> Estimator<'a> {
         terms.push(orch(
             mul(&[n, ORCHESTRATOR_PER_AGENT]),
             &robots,
-            format!("{} agents x 1.1 MiB of ports and bookkeeping", count(n)),
+            format!("{} agents x 256 KiB of ports and bookkeeping", count(n)),
         ));
         terms.push(orch(
             mul(&[cells, CENTRE]) + mul(&[2 * t + 3, cells, MASS]),
@@ -332,12 +349,12 @@ impl<'a> Estimator<'a> {
         ));
         if pdfs {
             terms.push(orch(
-                mul(&[2, n, report_pdfs]),
+                mul(&[3, n, report_pdfs]),
                 &pdf_key,
                 format!(
-                    "the reports of a step that records PDFs: {} agents x {} (raw and decoded)",
+                    "the reports of a step that records PDFs: {} agents x {} (read in shared memory, raw and decoded)",
                     count(n),
-                    bytes(mul(&[2, report_pdfs]))
+                    bytes(mul(&[3, report_pdfs]))
                 ),
             ));
         }
@@ -403,6 +420,13 @@ impl<'a> Estimator<'a> {
 
     /// The pairs the DBF buffers hold, in bytes, and the bytes of one
     /// step's message (every DBF payload).
+    /// Samples in an agent's publisher for `subscribers`
+    /// (`transport::iox::Outbox`, sized from the run's transport limits).
+    fn samples(&self, subscribers: u64) -> u64 {
+        let limits = crate::run_loop::limits(self.s.n_robots(), self.s);
+        to_u64(transport::iox::outbox_samples(usize::try_from(subscribers).unwrap_or(usize::MAX), &limits))
+    }
+
     fn pairs(&self) -> (u64, u64) {
         let (n, t) = (self.n, self.targets);
         let steps = u64::from(self.s.steps);
@@ -456,6 +480,12 @@ fn mul(factors: &[u64]) -> u64 {
 /// The slice iceoryx2 allocates for `bytes`: a power of two, at least 4 KiB.
 fn slice(bytes: u64) -> u64 {
     bytes.max(MIN_SLICE).checked_next_power_of_two().unwrap_or(u64::MAX)
+}
+
+/// A publisher's segments for messages of up to `slice`: one that grew to
+/// it keeps the smaller ones it replaced a few sends more (less in all).
+fn grown(slice: u64) -> u64 {
+    slice.saturating_mul(if slice > MIN_SLICE { 2 } else { 1 })
 }
 
 fn to_u64(v: usize) -> u64 {

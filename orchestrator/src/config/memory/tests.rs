@@ -35,25 +35,25 @@ fn a_small_scenario_by_hand() {
     let e = estimate(&scenario(2, 1, 10, ""));
     let cells = 100;
     let agent = 3 * MIB / 2              // the process
-        + 800 * KIB                      // one peer's ports
+        + 96 * KIB                       // one peer's ports
         + 2 * cells * 16                 // the agent's grid and LIFO's
         + cells * 8                      // one PDF: the target is static
         + 3 * cells * 8                  // predict's two buffers, the log posterior
         + 2 * (64 + 32)                  // LIFO's buffer: a pair per robot
         + 3 * 2 * (16 + 24)              // the message sent, the peer's raw and decoded
-        + 3 * 4096                       // peer + 2 samples of 4 KiB
+        + 4 * 4096 + 2 * (16 + 24)       // its publisher's 2 + 2 samples (one reader), the peer's message read
         + 2 * (4096 + 160 + cells * 8)   // the report with its PDF, built and encoded
-        + 2 * 8192; //                      in 2 samples of 8 KiB
+        + 4 * 8192; //                      in 4 samples of 8 KiB (as the report without its PDF: none replaced)
     let orchestrator = 2 * MIB           // the process
-        + 2 * 1152 * KIB                 // its ports to two agents
+        + 2 * 256 * KIB                  // its ports to two agents
         + cells * 16 + 5 * cells * 8     // CF: grid, PDF, recorded copy, 3 for a step
-        + 2 * 2 * cells * 8              // two reports' PDFs, raw and decoded
+        + 2 * 3 * cells * 8              // two reports' PDFs, read, raw and decoded
         + 5 * (96 * 2 + 24 * 2); //         5 steps of two robots and two links
     assert_eq!(e.agents, 2);
     assert_eq!(e.per_agent(), agent, "{e:#?}");
     assert_eq!(e.orchestrator(), orchestrator, "{e:#?}");
     assert_eq!(e.total(), 2 * agent + orchestrator);
-    assert_eq!(agent, 2_437_680, "the sum above, added up by hand");
+    assert_eq!(agent, 1_737_344, "the sum above, added up by hand");
     // Two agent processes of 1.5 MiB outweigh the orchestrator's 2 MiB.
     let big = e.biggest().unwrap();
     assert_eq!((big.what.as_str(), big.key().as_str()), ("the agent process", "robots"));
@@ -109,15 +109,15 @@ fn many_targets_on_a_fine_grid_are_refused_naming_the_figure() {
 /// A large swarm is bounded by its transport ports (quadratic), at `robots`.
 #[test]
 fn a_large_swarm_is_refused_at_robots() {
-    let s = scenario(300, 1, 10, "");
+    let s = scenario(600, 1, 10, "");
     let p = check(&s, &Available { bytes: 22 * GIB, source: "MemAvailable" }).unwrap_err();
     assert_eq!(p.key.to_string(), "robots");
-    assert!(p.reason.contains("299 peers x 800 KiB of transport ports"), "{}", p.reason);
+    assert!(p.reason.contains("599 peers x 96 KiB of transport ports"), "{}", p.reason);
     assert!(p.reason.contains("per agent"), "{}", p.reason);
-    // 300 agents x 299 peers x 800 KiB is 68.4 GiB; their messages, of
-    // every peer's buffer, add 2 GiB.
+    // 600 agents x 599 peers x 96 KiB is 32.9 GiB; their messages (every
+    // peer's buffer, raw and decoded, and read in shared memory) add 25.
     let e = estimate(&s);
-    assert!(e.total() > 68 * GIB && e.total() < 75 * GIB, "{e}");
+    assert!(e.total() > 55 * GIB && e.total() < 62 * GIB, "{e}");
 }
 
 #[test]
