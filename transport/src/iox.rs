@@ -249,7 +249,10 @@ type BytesService = iceoryx2::service::port_factory::publish_subscribe::PortFact
 /// created. The old one is kept for `subscriber_buffer` more sends: a
 /// subscriber that has not yet connected to it (it connects when it next
 /// looks) would lose what it holds if it went at once, and after that many
-/// sends a queue would have dropped those samples anyway.
+/// sends its queue would have dropped those samples anyway, as a single
+/// publisher's would (so no reader loses more than with one publisher).
+/// Each kept one costs every subscriber a connection and a mapped segment
+/// until it goes: descriptors grow for a few steps while messages grow.
 pub struct Outbox {
     service: BytesService,
     name: String,
