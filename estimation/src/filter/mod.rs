@@ -29,6 +29,7 @@ pub use bayes::{BayesFilter, GridFilter};
 pub use erf::{erf, erfc, normal_interval};
 pub use error::{Divergence, GridError, PdfError, PredictError};
 pub use grid::Grid;
+pub use map_cache::DEFAULT_BYTES as REPLAY_SUMS_BYTES;
 pub use particle::{ParticleFilter, ParticleParams, ParticleSet, DEFAULT_PARTICLES};
 pub use pdf::Pdf;
 pub use predict::Predictor;

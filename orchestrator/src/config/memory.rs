@@ -18,7 +18,7 @@
 //!   a cell; a particle set 24 bytes a particle plus its histogram):
 //!   LIFO one per static target, the stored belief and the estimate per
 //!   moving one, plus the copy a step reruns; FIFO the stored belief, the
-//!   estimate, the step's running copy and [`DEFAULT_REPLAY_DEPTH`] + 1
+//!   estimate, the step's running copy and `estimation::dbf::DEFAULT_REPLAY_DEPTH` + 1
 //!   cached times (the cache full, which a run reaches once some robot's
 //!   pairs lag that many steps; a well-connected swarm keeps fewer);
 //!   CbDF its own PDF, the round's sum, share and encoding, and every
@@ -54,10 +54,10 @@
 
 use std::fmt;
 
-use estimation::dbf::DEFAULT_REPLAY_DEPTH;
 use estimation::filter::DEFAULT_PARTICLES;
 use protocol::model::EstimatorKind;
 
+mod beliefs;
 mod machine;
 
 pub use machine::{available, bytes, count, Available, ASSUMED_AVAILABLE};
@@ -273,15 +273,20 @@ impl<'a> Estimator<'a> {
             format!("{grids} grids x {} cells x 16 bytes (cell centres: the agent's and each estimator's)", count(cells)),
         ));
         for &kind in &self.s.estimators {
-            let (bytes, what) = self.beliefs(kind);
-            terms.push(agent(bytes, &self.belief_key(), what));
+            let (belief_bytes, what) = self.beliefs(kind);
+            terms.push(agent(belief_bytes, &self.belief_key(), what));
+            if let Some((sums, what)) = self.replay_sums(kind) {
+                terms.push(agent(sums, &self.belief_key(), what));
+            }
         }
         let pf = self.s.estimators.iter().any(|k| matches!(k, EstimatorKind::LifoPf | EstimatorKind::FifoPf));
-        let working = mul(&[3, cells, MASS]) + if pf { mul(&[3, self.particles, PARTICLE]) } else { 0 };
+        // Prediction's two buffers, an update's sum (two arrays), map and
+        // new masses.
+        let working = mul(&[6, cells, MASS]) + if pf { mul(&[3, self.particles, PARTICLE]) } else { 0 };
         terms.push(agent(
             working,
             &field,
-            format!("a filter step's working set: 3 x {} cells x 8 bytes{}", count(cells), if pf { " and 3 particle sets" } else { "" }),
+            format!("a filter step's working set: 6 x {} cells x 8 bytes{}", count(cells), if pf { " and 3 particle sets" } else { "" }),
         ));
 
         let (held, message) = self.pairs();
@@ -368,60 +373,6 @@ impl<'a> Estimator<'a> {
         MemoryEstimate { agents: n, terms }
     }
 
-    /// One estimator's beliefs, all targets: bytes and what they are.
-    fn beliefs(&self, kind: EstimatorKind) -> (u64, String) {
-        let (n, t, cells) = (self.n, self.targets, self.cells);
-        let grid_belief = mul(&[cells, MASS]);
-        let belief = match kind {
-            EstimatorKind::LifoPf | EstimatorKind::FifoPf => grid_belief + mul(&[self.particles, PARTICLE]),
-            _ => grid_belief,
-        };
-        let of = match kind {
-            EstimatorKind::LifoPf | EstimatorKind::FifoPf => {
-                format!("particle sets x ({} particles x 24 bytes + {} cells x 8 bytes)", count(self.particles), count(cells))
-            }
-            _ => format!("PDFs x {} cells x 8 bytes", count(cells)),
-        };
-        let name = kind.name();
-        match kind {
-            EstimatorKind::Lifo | EstimatorKind::LifoPf => {
-                let still = t - self.moving;
-                // The rerun copies one moving target's stored belief at a time.
-                let copies = still + 2 * self.moving + u64::from(self.moving > 0);
-                (
-                    mul(&[copies, belief]),
-                    format!("{name}: {} {of} (one per static target, stored and estimate per moving one, a rerun's copy)", count(copies)),
-                )
-            }
-            EstimatorKind::Fifo | EstimatorKind::FifoPf => {
-                // Stored, estimate, the step's running copy, and the cache
-                // one over its depth while a time is pushed (never more
-                // times than the run has).
-                let cached = to_u64(DEFAULT_REPLAY_DEPTH + 1).min(u64::from(self.s.steps));
-                let per_target = 3 + cached;
-                (
-                    mul(&[t, per_target, belief]),
-                    format!("{name}: {} targets x {per_target} {of} (stored, estimate, the step's copy, {cached} cached times)", count(t)),
-                )
-            }
-            EstimatorKind::Cbdf => {
-                let per_target = 4 + 2 * n.saturating_sub(1);
-                (
-                    mul(&[t, per_target, belief]),
-                    format!(
-                        "{name}: {} targets x {per_target} {of} (own, sum, share, encoded, and each of {} peers' round message raw and decoded)",
-                        count(t),
-                        count(n.saturating_sub(1))
-                    ),
-                )
-            }
-        }
-    }
-
-    /// The pairs the DBF buffers hold, in bytes, and the bytes of one
-    /// step's message (every DBF payload).
-    /// Samples in an agent's publisher for `subscribers`
-    /// (`transport::iox::Outbox`, sized from the run's transport limits).
     fn samples(&self, subscribers: u64) -> u64 {
         let limits = crate::run_loop::limits(self.s.n_robots(), self.s);
         to_u64(transport::iox::outbox_samples(usize::try_from(subscribers).unwrap_or(usize::MAX), &limits))

@@ -38,7 +38,7 @@ fn a_small_scenario_by_hand() {
         + 96 * KIB                       // one peer's ports
         + 2 * cells * 16                 // the agent's grid and LIFO's
         + cells * 8                      // one PDF: the target is static
-        + 3 * cells * 8                  // predict's two buffers, the log posterior
+        + 6 * cells * 8                  // predict's two buffers, an update's sum (2), map and masses
         + 2 * (64 + 32)                  // LIFO's buffer: a pair per robot
         + 3 * 2 * (16 + 24)              // the message sent, the peer's raw and decoded
         + 4 * 4096 + 2 * (16 + 24)       // its publisher's 2 + 2 samples (one reader), the peer's message read
@@ -53,7 +53,7 @@ fn a_small_scenario_by_hand() {
     assert_eq!(e.per_agent(), agent, "{e:#?}");
     assert_eq!(e.orchestrator(), orchestrator, "{e:#?}");
     assert_eq!(e.total(), 2 * agent + orchestrator);
-    assert_eq!(agent, 1_737_344, "the sum above, added up by hand");
+    assert_eq!(agent, 1_739_744, "the sum above, added up by hand");
     // Two agent processes of 1.5 MiB outweigh the orchestrator's 2 MiB.
     let big = e.biggest().unwrap();
     assert_eq!((big.what.as_str(), big.key().as_str()), ("the agent process", "robots"));
@@ -77,6 +77,23 @@ fn fifo_counts_its_replay_cache() {
     assert_eq!(term(&e, "3 grids").bytes, 3 * 10_000 * 16);
 }
 
+/// A moving target's grid DBF keeps its replays' sums: two arrays per
+/// time, at most the cache's bound plus one, no more times than the run.
+#[test]
+fn grid_dbfs_count_their_replay_sums() {
+    let moving = "[[targets]]\nmotion = { kind = \"linear\", start = [10.0, 10.0], velocity = [0.5, 0.0] }\n";
+    let mut s = scenario(1, 0, 100, &format!("[estimation]\nestimators = [\"lifo\", \"fifo\", \"fifo-pf\"]\n{moving}"));
+    let sum = 2 * 10_000 * 8;
+    assert_eq!(term(&estimate(&s), "lifo: 1 moving targets x up to").bytes, 6 * sum, "5 steps + 1");
+    s.steps = 1000;
+    let e = estimate(&s);
+    let fifo = term(&e, "fifo: 1 moving targets x up to");
+    assert_eq!(fifo.bytes, estimation::filter::REPLAY_SUMS_BYTES as u64 + sum);
+    assert!(!e.terms.iter().any(|t| t.what.starts_with("fifo-pf: 1 moving")), "particles keep no sums");
+    let still = estimate(&scenario(1, 1, 100, "[estimation]\nestimators = [\"fifo\"]"));
+    assert!(!still.terms.iter().any(|t| t.what.contains("replay sums")), "a static target keeps none");
+}
+
 /// The case of issue #11: 1,024 targets on a 2000 x 2000 grid passed every
 /// bound. An agent's PDFs alone are 32.8 GB; CF holds two per target at
 /// its last step (the filter's and the recorded copy).
@@ -94,7 +111,7 @@ fn many_targets_on_a_fine_grid_are_refused_naming_the_figure() {
     let small = Available { bytes: 22 * GIB, source: "MemAvailable" };
     let p = check(&s, &small).unwrap_err();
     assert_eq!(p.key.to_string(), "targets");
-    assert!(p.reason.starts_with("the scenario needs about 91.9 GiB (1 agent x 30.7 GiB + the orchestrator's 61.2 GiB)"), "{}", p.reason);
+    assert!(p.reason.starts_with("the scenario needs about 92.0 GiB (1 agent x 30.8 GiB + the orchestrator's 61.2 GiB)"), "{}", p.reason);
     assert!(p.reason.contains("more than this machine has available, 22.0 GiB (MemAvailable)"), "{}", p.reason);
     assert!(p.reason.contains("CF: 1,024 targets x 2 PDFs"), "{}", p.reason);
     assert!(check(&s, &Available { bytes: 100 * GIB, source: "test" }).is_ok());
