@@ -41,11 +41,14 @@ impl LogSum {
         self.hi.len()
     }
 
-    /// Adds one term per cell; `-inf`, NaN and anything below [`FLOOR`]
-    /// make the cell impossible.
-    pub(crate) fn add(&mut self, map: &[f64]) {
-        debug_assert_eq!(map.len(), self.hi.len());
-        for ((h, l), &v) in self.hi.iter_mut().zip(self.lo.iter_mut()).zip(map) {
+    /// Adds one term per cell to the cells from `start` on, one per term
+    /// of `terms` (a row of a map, say); `-inf`, NaN and anything below
+    /// [`FLOOR`] make the cell impossible.
+    pub(crate) fn add_at(&mut self, start: usize, terms: &[f64]) {
+        let end = start + terms.len();
+        for ((h, l), &v) in
+            self.hi[start..end].iter_mut().zip(self.lo[start..end].iter_mut()).zip(terms)
+        {
             let possible = v >= FLOOR; // false for NaN
             let high = (v + HI_SHIFTER) - HI_SHIFTER;
             // Exact: v and high are within 2^-17 of each other.
@@ -73,7 +76,7 @@ mod tests {
 
     fn sum(maps: &[Vec<f64>]) -> Vec<u64> {
         let mut s = LogSum::zeros(maps[0].len());
-        maps.iter().for_each(|m| s.add(m));
+        maps.iter().for_each(|m| s.add_at(0, m));
         s.values().map(f64::to_bits).collect()
     }
 
@@ -118,7 +121,7 @@ mod tests {
     fn a_full_sum_of_floor_terms_is_exact() {
         let mut s = LogSum::zeros(2);
         for _ in 0..MAX_TERMS - 1 {
-            s.add(&[FLOOR + 0.5, -0.1]);
+            s.add_at(0, &[FLOOR + 0.5, -0.1]);
         }
         let want = [(MAX_TERMS - 1) as f64 * (FLOOR + 0.5), -0.1 * (MAX_TERMS - 1) as f64];
         let got: Vec<f64> = s.values().collect();

@@ -84,15 +84,15 @@ impl MapCache {
     }
 
     /// The sum of the maps of the observations with `keys` (sorted) fused
-    /// at `time`; `fill(i, map)` adds the map of observation `i` into
-    /// `map` (zeros of `cells` entries) for those not in it yet. The one
-    /// sum asked for is always held, whatever the bound.
+    /// at `time`; `fill(i, sum)` adds the map of observation `i` to `sum`,
+    /// for those not in it yet. The one sum asked for is always held,
+    /// whatever the bound.
     pub(crate) fn sum(
         &mut self,
         time: Step,
         keys: &[ObservationKey],
         cells: usize,
-        mut fill: impl FnMut(usize, &mut [f64]),
+        mut fill: impl FnMut(usize, &mut LogSum),
     ) -> &LogSum {
         let (held, mut sum) = match self.sums.remove(&time) {
             Some((held, sum)) if sum.cells() == cells && is_subset(&held, keys) => (held, sum),
@@ -102,11 +102,8 @@ impl MapCache {
         let mut was_held = held.iter().peekable();
         let missing: Vec<usize> =
             (0..keys.len()).filter(|&i| was_held.next_if(|k| **k == keys[i]).is_none()).collect();
-        let mut map = if missing.is_empty() { Vec::new() } else { vec![0.0; cells] };
         for i in missing {
-            map.fill(0.0);
-            fill(i, &mut map);
-            sum.add(&map);
+            fill(i, &mut sum);
         }
         while !self.sums.is_empty() && self.size().1 + sum_bytes(cells) > self.limit {
             self.sums.pop_first();

@@ -16,7 +16,7 @@ use super::pdf::Pdf;
 use wide::f64x4;
 
 use crate::fastmath::{exp_nonpositive_x4, EXP_FLOOR};
-use crate::sensor::add_log_likelihood;
+use crate::sensor::log_likelihood_rows;
 
 /// One reading with what is needed to score it: the sensor that made it
 /// (the robot's own or a peer's) and the pose it was made from.
@@ -65,9 +65,10 @@ pub(crate) fn update_cached(
         observations.iter().map(|o| (ObservationKey::of(o.spec, o.pose, &o.reading), o)).collect();
     keyed.sort_unstable_by_key(|(k, _)| *k);
     let cells = grid.cells();
-    let add = |i: usize, map: &mut [f64]| {
+    let nx = grid.nx();
+    let add = |i: usize, sum: &mut LogSum| {
         let o = keyed[i].1;
-        add_log_likelihood(map, grid, o.spec, o.pose, &o.reading);
+        log_likelihood_rows(grid, o.spec, o.pose, &o.reading, |iy, row| sum.add_at(iy * nx, row));
     };
     let keys: Vec<ObservationKey> = keyed.iter().map(|(k, _)| *k).collect();
     match cache.as_mut() {
@@ -77,12 +78,7 @@ pub(crate) fn update_cached(
         }
         _ => {
             let mut sum = LogSum::zeros(cells);
-            let mut map = vec![0.0; cells];
-            for i in 0..keys.len() {
-                map.fill(0.0);
-                add(i, &mut map);
-                sum.add(&map);
-            }
+            (0..keys.len()).for_each(|i| add(i, &mut sum));
             posterior(pdf, &sum)
         }
     }
@@ -104,10 +100,8 @@ pub(crate) const NEGLIGIBLE_MASS: f64 = 1e-290;
 fn fast_product(prior: &[f64], sum: &LogSum, max: f64) -> Vec<f64> {
     let (hi, lo) = sum.parts();
     let floor = max + EXP_FLOOR;
-    let mut out = vec![0.0; prior.len()];
-    for (((o, p), h), l) in
-        out.chunks_mut(4).zip(prior.chunks(4)).zip(hi.chunks(4)).zip(lo.chunks(4))
-    {
+    let mut out = Vec::with_capacity(prior.len());
+    for ((p, h), l) in prior.chunks(4).zip(hi.chunks(4)).zip(lo.chunks(4)) {
         let mut lanes = [f64::NEG_INFINITY; 4];
         let mut any = false;
         for j in 0..p.len() {
@@ -117,12 +111,8 @@ fn fast_product(prior: &[f64], sum: &LogSum, max: f64) -> Vec<f64> {
                 any = true;
             }
         }
-        if any {
-            let e = exp_nonpositive_x4(f64x4::new(lanes)).to_array();
-            for j in 0..p.len() {
-                o[j] = p[j] * e[j];
-            }
-        }
+        let e = if any { exp_nonpositive_x4(f64x4::new(lanes)).to_array() } else { [0.0; 4] };
+        out.extend(p.iter().zip(e).map(|(p, e)| p * e));
     }
     out
 }

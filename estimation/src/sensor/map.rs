@@ -39,15 +39,34 @@ pub fn add_log_likelihood(
     pose: Pose,
     reading: &Reading,
 ) {
+    let nx = grid.nx();
+    debug_assert_eq!(acc.len(), nx * grid.ny());
+    log_likelihood_rows(grid, spec, pose, reading, |iy, row| {
+        acc[iy * nx..(iy + 1) * nx].iter_mut().zip(row).for_each(|(a, l)| *a += l);
+    });
+}
+
+/// The same map a row at a time: `each(iy, row)` gets row `iy`'s values,
+/// so that a caller can fold them in while the row is in cache, with no
+/// map of the whole grid.
+pub fn log_likelihood_rows(
+    grid: &Grid,
+    spec: &SensorSpec,
+    pose: Pose,
+    reading: &Reading,
+    mut each: impl FnMut(usize, &[f64]),
+) {
     let (nx, ny) = (grid.nx(), grid.ny());
-    debug_assert_eq!(acc.len(), nx * ny);
     let centers = grid.centers();
     let xs: Vec<f64> = centers[..nx].iter().map(|c| c.x - pose.x).collect();
     let domain = Domain::new(spec, pose);
     let p_detect = spec.domain.p_detect;
     let model = Model::new(spec.model, reading, p_detect);
     let mut inside = vec![true; nx];
-    for (iy, row) in acc.chunks_exact_mut(nx).enumerate().take(ny) {
+    let mut buffer = vec![0.0; nx];
+    for iy in 0..ny {
+        let row = &mut buffer[..];
+        row.fill(0.0);
         let dy = centers[iy * nx].y - pose.y;
         domain.row(&xs, dy, &mut inside);
         match model {
@@ -95,6 +114,7 @@ pub fn add_log_likelihood(
                 detection(row, &xs, &inside, |dx| c - 0.5 * cov.mahalanobis2(dx, dy))
             }
         }
+        each(iy, &buffer);
     }
 }
 
