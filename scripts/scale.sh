@@ -13,6 +13,9 @@
 #   the agents.
 #
 #   scripts/scale.sh [STEPS] [SIZES...]
+#
+# SWARM_BIN=DIR runs the swarm and agent programs of DIR instead of this
+# checkout's (built first), e.g. an older build to compare with.
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
@@ -21,7 +24,9 @@ shift || true
 sizes=("$@")
 [[ ${#sizes[@]} -gt 0 ]] || sizes=(6 16 32 64)
 
-cargo build --release --workspace --quiet
+bin=${SWARM_BIN:-target/release}
+[[ -n ${SWARM_BIN:-} ]] || cargo build --release --workspace --quiet
+export SWARM_AGENT_BIN="$bin/agent"
 mkdir -p runs/scale
 printf '%6s %6s %10s %12s %12s %18s %9s %6s\n' agents steps startup_s steps_per_s wall_s cpu_ms_agent_step rss_mib fds
 
@@ -33,7 +38,7 @@ for n in "${sizes[@]}"; do
     rm -rf "$out" "$out.peak"
     start=$(date +%s.%N)
     RUST_LOG=orchestrator=info,swarm=info /usr/bin/time -f '%U %S' -o "$out.time" \
-        target/release/swarm run "configs/scale$n.toml" --steps "$steps" --out "$out" >"$out.stdout" 2>"$out.stderr" &
+        "$bin/swarm" run "configs/scale$n.toml" --steps "$steps" --out "$out" >"$out.stdout" 2>"$out.stderr" &
     timer=$!
     declare -A rss=() fds=()
     # Sample every agent (children of swarm, itself the child of time).
