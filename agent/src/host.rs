@@ -18,7 +18,7 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use protocol::orchestrator_to_agent::AgentSpec;
-use transport::memory::hosted::{termination, Hosted, UpPorts};
+use transport::memory::hosted::{termination, Hosted};
 use transport::memory::Hub;
 
 use crate::process;
@@ -120,12 +120,9 @@ fn run() -> Result<ExitCode> {
 /// One robot, to the end of the run. A failure ends the host (module doc).
 fn robot(spec: AgentSpec, hub: &Hub) -> Exit {
     let me = spec.agent;
-    let ran = UpPorts::open(spec.swarm, me, spec.n_agents(), &spec.limits)
+    let ran = Hosted::open(spec.swarm, me, spec.n_agents(), &spec.limits, hub)
         .with_context(|| format!("opening the ports of agent {me}"))
-        .and_then(|up| {
-            let mut transport = Hosted::new(up, hub, me);
-            runtime::run(spec, &mut transport).map_err(anyhow::Error::from)
-        });
+        .and_then(|mut transport| runtime::run(spec, &mut transport).map_err(anyhow::Error::from));
     match ran {
         Ok(exit) => exit,
         Err(e) => {

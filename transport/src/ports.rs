@@ -19,15 +19,15 @@ use super::{Arrival, Transport, TransportError, Wake};
 
 /// Who handles SIGTERM, SIGINT and SIGHUP in the process that opens an
 /// agent's ports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy)]
 pub enum Signals {
     /// An agent process: the ports install the agent's termination flag,
     /// and [`OrchestratorSide::next_command`] reports a request as
     /// [`Wake::Terminate`].
     Agent,
-    /// Someone else's (an agent as a thread of the orchestrator, whose
-    /// signals are tokio's): nothing is installed.
-    Leave,
+    /// The process's own (a robot as a thread of a host process): nothing
+    /// is installed, and the function says when termination was asked.
+    Host(fn() -> bool),
 }
 
 /// An agent's orchestrator-facing ports, without any peer port: what an
@@ -44,6 +44,8 @@ pub struct OrchestratorSide {
     pending: VecDeque<Vec<u8>>,
     swarm: SwarmId,
     n: usize,
+    /// Whether termination was asked: this process's flag, or the host's.
+    stop: fn() -> bool,
 }
 
 impl OrchestratorSide {
@@ -57,15 +59,15 @@ impl OrchestratorSide {
         signals: Signals,
     ) -> Result<Self, TransportError> {
         let name = format!("agent-{me}");
-        let node = match signals {
-            Signals::Agent => agent_node(swarm, &name)?,
-            Signals::Leave => iox::node(swarm, &name, SignalHandlingMode::Disabled)?,
+        let (node, stop) = match signals {
+            Signals::Agent => (agent_node(swarm, &name)?, termination::requested as fn() -> bool),
+            Signals::Host(stop) => (iox::node(swarm, &name, SignalHandlingMode::Disabled)?, stop),
         };
         let commands = iox::subscriber(&node, &service::agent_command(swarm, me), n, 1, limits)?;
         let wake = iox::listener(&node, &service::agent_wake(swarm, me), n, n)?;
         let report = Outbox::open(&node, &service::agent_report(swarm, me), n, 1, limits)?;
         let orchestrator = iox::notifier(&node, &service::orchestrator_wake(swarm), n, n)?;
-        Ok(Self { node, commands, wake, report, orchestrator, pending: VecDeque::new(), swarm, n })
+        Ok(Self { node, commands, wake, report, orchestrator, pending: VecDeque::new(), swarm, n, stop })
     }
 
     fn take_commands(&mut self) {
@@ -73,9 +75,13 @@ impl OrchestratorSide {
         iox::drain(&self.commands, |bytes| pending.push_back(bytes));
     }
 
-    /// Blocks until a command arrives, the timeout passes, or (with
-    /// [`Signals::Agent`]) a termination signal is received.
+    /// Blocks until a command arrives, the timeout passes, or termination
+    /// is asked (a signal, or the host's flag; a signal interrupts the wait
+    /// of one thread only, the others see the flag at their next look).
     pub fn next_command(&mut self, timeout: Duration) -> Result<Wake, TransportError> {
+        if (self.stop)() {
+            return Ok(Wake::Terminate);
+        }
         self.take_commands();
         if let Some(bytes) = self.pending.pop_front() {
             return Ok(Wake::Command(bytes));
@@ -85,7 +91,7 @@ impl OrchestratorSide {
         let deadline = Instant::now() + timeout;
         loop {
             let waited = self.wake.timed_wait(|_| {}, deadline.saturating_duration_since(Instant::now()));
-            if termination::requested() {
+            if (self.stop)() {
                 return Ok(Wake::Terminate);
             }
             match waited {
