@@ -18,7 +18,8 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use protocol::orchestrator_to_agent::AgentSpec;
-use transport::memory::hosted::{termination, Hosted};
+use transport::memory::hosted::Hosted;
+use transport::termination;
 use transport::memory::Hub;
 
 use crate::process;
@@ -98,7 +99,7 @@ fn run() -> Result<ExitCode> {
     let mut bytes = Vec::new();
     std::io::stdin().read_to_end(&mut bytes).context("reading the robots' specs from stdin")?;
     let specs = split_specs(&bytes).context("reading the robots' specs")?;
-    termination::install().context("cannot handle termination signals")?;
+    termination::install_keeping_an_ignored_hangup().context("cannot handle termination signals")?;
     let hub = Hub::new(specs.len());
     let mut threads = Vec::with_capacity(specs.len());
     for spec in specs {

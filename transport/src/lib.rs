@@ -12,6 +12,7 @@ pub mod clean;
 pub mod iox;
 pub mod memory;
 pub mod ports;
+pub mod termination;
 
 use std::time::Duration;
 

@@ -12,6 +12,7 @@ use protocol::{AgentId, SwarmId};
 
 use super::{Hub, MemoryPorts};
 use crate::ports::{OrchestratorSide, Signals};
+use crate::termination;
 use crate::{Arrival, Transport, TransportError, Wake};
 
 /// A hosted robot's transport: the orchestrator over iceoryx2, the peers
@@ -26,7 +27,7 @@ impl Hosted {
     /// Opens robot `me`'s orchestrator-facing ports in the calling thread
     /// (iceoryx2 ports are not `Send`, so each robot thread opens its own)
     /// and joins it to the hub. iceoryx2 is kept away from the signals:
-    /// [`termination::install`] handles them, once for the whole process,
+    /// [`termination::install_keeping_an_ignored_hangup`] handles them, once for the whole process,
     /// before the first robot starts.
     pub fn open(
         swarm: SwarmId,
@@ -63,56 +64,5 @@ impl Transport for Hosted {
 
     fn wait_peers(&mut self, timeout: Duration) {
         self.peers.wait_peers(timeout);
-    }
-}
-
-/// The host process's termination flag, set by SIGTERM, SIGINT and
-/// SIGHUP; once set it stays set (a later SIGCONT does not erase it), and
-/// every robot thread reads it.
-pub mod termination {
-    use std::sync::atomic::{AtomicBool, Ordering};
-
-    static REQUESTED: AtomicBool = AtomicBool::new(false);
-
-    extern "C" fn on_signal(_: libc::c_int) {
-        // Only an atomic store: async-signal-safe.
-        REQUESTED.store(true, Ordering::SeqCst);
-    }
-
-    pub fn requested() -> bool {
-        REQUESTED.load(Ordering::SeqCst)
-    }
-
-    /// Whether `signal` is ignored in this process now.
-    fn ignored(signal: libc::c_int) -> bool {
-        // SAFETY: a null new action only reads the current one into `old`,
-        // which is plain old data and valid when zeroed.
-        unsafe {
-            let mut old: libc::sigaction = std::mem::zeroed();
-            libc::sigaction(signal, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
-        }
-    }
-
-    /// Handles SIGTERM and SIGINT, and SIGHUP unless whoever started us
-    /// ignored it (nohup). No `SA_RESTART`: a blocking wait returns at once
-    /// in the thread the signal lands on.
-    pub fn install() -> std::io::Result<()> {
-        let hangup = !ignored(libc::SIGHUP);
-        let all = [libc::SIGTERM, libc::SIGINT, libc::SIGHUP];
-        for &signal in if hangup { &all[..] } else { &all[..2] } {
-            // SAFETY: `on_signal` is async-signal-safe and lives for the
-            // whole process; the action is fully initialised below.
-            let rc = unsafe {
-                let mut action: libc::sigaction = std::mem::zeroed();
-                action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-                libc::sigemptyset(&mut action.sa_mask);
-                action.sa_flags = 0;
-                libc::sigaction(signal, &action, std::ptr::null_mut())
-            };
-            if rc != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-        }
-        Ok(())
     }
 }
