@@ -114,3 +114,31 @@ fn sharing_readings_localises_the_target_sooner() {
     eprintln!("mean steps to localise: {} shared, {} alone", shared_total / TRIALS, alone_total / TRIALS);
     assert!(shared_total < alone_total, "sharing: {shared_total} steps in all, alone: {alone_total}");
 }
+
+/// A search that comes closer to an obstacle than its safe distance says
+/// so in the record, once per step it is too close, with the distance
+/// `plans.csv` gives for that step; a search that keeps its distance has
+/// no such event. Seed 10 of search-one-region came within 0.37 m of the
+/// moving obstacle (issue 13: the planner is not yet safe on every seed).
+#[test]
+fn a_safe_distance_breach_is_recorded_with_its_distance() {
+    for (seed, breaches) in [(10u64, true), (1, false)] {
+        let out = out_dir(&format!("planning_breach_{seed}"));
+        run("search-one-region.toml", &out, &["--seed", &seed.to_string()]);
+        let safe = json(&out.join("run.json"))["planning"]["safe_distance"].as_f64().unwrap();
+        let close: Vec<(u32, f64)> = plans(&out)
+            .into_iter()
+            .filter_map(|r| r.clearance.filter(|&c| (0.0..safe).contains(&c)).map(|c| (r.step, c)))
+            .collect();
+        let recorded: Vec<(u32, f64)> = events(&out)
+            .into_iter()
+            .filter(|e| e["event"] == "safety_breach")
+            .map(|e| {
+                assert_eq!(e["safe_distance"].as_f64(), Some(safe));
+                (e["step"].as_u64().unwrap() as u32, e["clearance"].as_f64().unwrap())
+            })
+            .collect();
+        assert_eq!(recorded, close, "seed {seed}");
+        assert_eq!(!recorded.is_empty(), breaches, "seed {seed}: {recorded:?}");
+    }
+}

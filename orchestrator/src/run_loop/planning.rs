@@ -44,13 +44,22 @@ impl Clock<'_, '_> {
 
     /// Moves every planned robot for step `k + 1`. A move that leaves the
     /// field or goes further than the robot's speed allows is refused (the
-    /// robot stays) and recorded, and so is a robot inside an obstacle.
+    /// robot stays) and recorded, and so is a robot inside an obstacle or
+    /// closer to one than the planner's safe distance.
     pub(super) fn apply_moves(&mut self, k: Step, planned: &[Planned<'_>], state: &WorldState) -> Result<(), ClockError> {
         let Some(planning) = self.scenario.planning else { return Ok(()) };
+        let safe = match planning.planner {
+            PlannerSpec::Search(s) => s.safe_distance,
+            PlannerSpec::Tracking(_) => 0.0,
+        };
         for p in planned {
             let i = usize::from(p.agent);
             if let Some(d) = p.clearance.filter(|&d| d < 0.0) {
                 self.record.event(k, "collision", json!({ "agent": p.agent, "clearance": d }))?;
+            } else if let Some(d) = p.clearance.filter(|&d| d < safe) {
+                // Closer than the planner was told to stay: not a crash, but
+                // what a safety claim is about, so it is on the record.
+                self.record.event(k, "safety_breach", json!({ "agent": p.agent, "clearance": d, "safe_distance": safe }))?;
             }
             let next = p.plan.next;
             match self.check_move(state.robots[i], next, planning.limits.v_max * planning.dt) {
