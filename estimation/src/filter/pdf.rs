@@ -9,6 +9,19 @@ use super::grid::Grid;
 /// Non-negative cell masses that sum to 1 (up to rounding). Only this
 /// module and the filter steps, which renormalise, can change the masses,
 /// so the invariant holds everywhere else.
+/// Masses below this fraction of the total are zero: a cell that unlikely
+/// is invisible in any estimate, and keeping it would fill the PDF with
+/// subnormal numbers, whose arithmetic is some hundred times slower (the
+/// prediction spreads them to their neighbours every step).
+pub(crate) const NEGLIGIBLE_MASS: f64 = 1e-290;
+
+/// Sets to 0 every mass below [`NEGLIGIBLE_MASS`] of `total` (and NaN),
+/// after an update and after a prediction.
+pub(crate) fn zero_negligible(masses: &mut [f64], total: f64) {
+    let cut = NEGLIGIBLE_MASS * total;
+    masses.iter_mut().for_each(|m| *m = if *m >= cut { *m } else { 0.0 });
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pdf {
     mass: Vec<f64>,

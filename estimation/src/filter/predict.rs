@@ -12,8 +12,7 @@ use protocol::model::TargetModel;
 use super::error::{Divergence, PredictError};
 use super::grid::Grid;
 use super::kernel::Kernel;
-use super::pdf::Pdf;
-use super::update::NEGLIGIBLE_MASS;
+use super::pdf::{zero_negligible, Pdf};
 
 thread_local! {
     /// The two passes' buffers, reused: a prediction allocates nothing.
@@ -82,8 +81,8 @@ impl Predictor {
                 }
                 out.iter_mut().for_each(|m| *m /= total);
             }
-            // As after an update: no subnormal masses (see NEGLIGIBLE_MASS).
-            out.iter_mut().for_each(|m| *m = if *m >= NEGLIGIBLE_MASS { *m } else { 0.0 });
+            // As after an update: no subnormal masses. The masses sum to 1.
+            zero_negligible(out, 1.0);
             // The old masses become the next call's output buffer.
             pdf.swap_masses(out);
             Ok(())

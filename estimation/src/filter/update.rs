@@ -12,7 +12,7 @@ use super::error::Divergence;
 use super::grid::Grid;
 use super::log_sum::{LogSum, MAX_TERMS};
 use super::map_cache::{MapCache, ObservationKey};
-use super::pdf::Pdf;
+use super::pdf::{zero_negligible, Pdf};
 use wide::f64x4;
 
 use crate::fastmath::{exp_nonpositive_x4, EXP_FLOOR};
@@ -88,12 +88,6 @@ pub(crate) fn update_cached(
 /// underflow, and the exact log-space form is used instead.
 const MIN_FAST_TOTAL: f64 = 1e-200;
 
-/// Masses below this are zero: a cell that unlikely is invisible in any
-/// estimate, and keeping it would fill the PDF with subnormal numbers,
-/// whose arithmetic is some hundred times slower (the prediction spreads
-/// them to their neighbours every step).
-pub(crate) const NEGLIGIBLE_MASS: f64 = 1e-290;
-
 /// `p exp(sum - max)` per cell, four cells at a time; 0 where the cell is
 /// dead, and where it is more than `-EXP_FLOOR` below the best (`exp` is 0
 /// there), without its `exp` when all four are.
@@ -117,7 +111,7 @@ fn fast_product(prior: &[f64], sum: &LogSum, max: f64) -> Vec<f64> {
     out
 }
 
-/// `pdf * exp(sum)`, normalised, masses below [`NEGLIGIBLE_MASS`] zero.
+/// `pdf * exp(sum)`, normalised, negligible masses zero ([`zero_negligible`]).
 ///
 /// Fast form: `p * exp(sum - max sum)`, one `exp` per cell and no `ln`.
 /// Its factors are at most 1 and the best cell's is 1, so the product
@@ -154,8 +148,7 @@ fn posterior(pdf: &mut Pdf, sum: &LogSum) -> Result<(), Divergence> {
         masses.iter_mut().zip(log_post).for_each(|(m, l)| *m = (l - max).exp());
     }
     let total: f64 = masses.iter().sum();
-    let cut = NEGLIGIBLE_MASS * total;
-    masses.iter_mut().for_each(|m| *m = if *m >= cut { *m } else { 0.0 });
+    zero_negligible(&mut masses, total);
     if pdf.set_normalised(masses) {
         Ok(())
     } else {
