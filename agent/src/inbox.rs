@@ -8,7 +8,8 @@
 use protocol::agent_to_agent::{AgentMessage, Payload};
 use protocol::agent_to_orchestrator::Inbox;
 use protocol::orchestrator_to_agent::{ClockMode, Tick};
-use protocol::validate::{check_agent_message, Context, Invalid};
+use protocol::codec::peek_agent_header;
+use protocol::validate::{check_agent_message, check_header, Context, Invalid};
 use protocol::{decode, AgentId};
 
 use transport::Arrival;
@@ -41,6 +42,17 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
     let mut accepted: Vec<Accepted> = Vec::new();
     let mut held = Vec::new();
     for arrival in arrivals {
+        match gate(&arrival, tick, ctx, clock) {
+            Gate::Open => {}
+            Gate::Held => {
+                held.push(arrival);
+                continue;
+            }
+            Gate::LinkDown => {
+                stats.link_down += 1;
+                continue;
+            }
+        }
         let message = match decode::<AgentMessage>(&arrival.bytes) {
             Ok(m) => m,
             Err(_) => {
@@ -99,6 +111,40 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
     }
     accepted.sort_by_key(|a| (a.from, a.message.header.step));
     Sorted { accepted, held }
+}
+
+/// What the header alone says of an arrival with a valid header.
+enum Gate {
+    /// Of this step (from a peer that started it first): held, undecoded,
+    /// for this step's rounds or the next step, which look at it in full.
+    Held,
+    /// Of a past step, from a robot whose link to this one was down then:
+    /// a real network would never have delivered it.
+    LinkDown,
+    /// Anything else, a header that fails validation included: decoded
+    /// and checked in full.
+    Open,
+}
+
+/// Sorts an arrival on its header, before the cost of a decode: most of
+/// what a robot hears in a large swarm came over a link that is down, and
+/// a decode per held message per look is wasted work.
+fn gate(arrival: &Arrival, tick: &Tick, ctx: &Context, clock: ClockMode) -> Gate {
+    let Ok(header) = peek_agent_header(&arrival.bytes) else { return Gate::Open };
+    if check_header(&header, ctx, arrival.owner).is_err() {
+        return Gate::Open;
+    }
+    let past = match clock {
+        ClockMode::Lockstep => header.step + 1 == tick.header.step,
+        ClockMode::Realtime => header.step < tick.header.step,
+    };
+    if header.step == tick.header.step {
+        Gate::Held
+    } else if past && !tick.links_in.contains(&arrival.owner) {
+        Gate::LinkDown
+    } else {
+        Gate::Open
+    }
 }
 
 /// What an arrival during the rounds of step `tick.header.step` is.
@@ -201,6 +247,30 @@ mod tests {
                 invalid: 2,
             }
         );
+    }
+
+    /// Over a down link a past step's message is dropped on its header,
+    /// body unread (a garbage body counts as link-down, not undecodable);
+    /// over an up link the same bytes are decoded and refused; a down-link
+    /// message of this step is still held for the next one.
+    #[test]
+    fn a_down_link_drops_on_the_header_alone() {
+        let mut garbled = message(SWARM, 2, 4, 2);
+        garbled.truncate(12);
+        garbled.extend([0xff; 5]);
+        let arrivals = vec![
+            arrival(2, garbled.clone()),
+            arrival(2, message(SWARM, 2, 5, 2)),
+            arrival(2, message(SwarmId(8), 2, 4, 2)), // foreign: still checked
+        ];
+        let mut stats = Inbox::default();
+        let got = sort(arrivals, &tick(5, vec![1]), &ctx(), ClockMode::Lockstep, &mut stats);
+        assert!(got.accepted.is_empty());
+        assert_eq!(got.held.len(), 1);
+        assert_eq!(stats, Inbox { link_down: 1, foreign_swarm: 1, ..Inbox::default() });
+        let mut stats = Inbox::default();
+        sort(vec![arrival(2, garbled)], &tick(5, vec![2]), &ctx(), ClockMode::Lockstep, &mut stats);
+        assert_eq!(stats, Inbox { undecodable: 1, ..Inbox::default() });
     }
 
     #[test]

@@ -51,6 +51,24 @@ pub fn decode<T: Message>(bytes: &[u8]) -> Result<T, DecodeError> {
     Ok(msg)
 }
 
+/// The header of an encoded [`AgentMessage`](crate::agent_to_agent::AgentMessage),
+/// read without decoding its payloads.
+///
+/// Every robot hears every robot's broadcast, and most of what reaches a
+/// robot came over a link that is down: a real network would never have
+/// delivered it, so the receiver drops it on its header alone instead of
+/// paying for a decode of buffers it will not look at. This is no
+/// validation: whatever is kept still goes through [`decode`].
+pub fn peek_agent_header(bytes: &[u8]) -> Result<crate::Header, DecodeError> {
+    let (version, rest) =
+        postcard::take_from_bytes::<u16>(bytes).map_err(|_| DecodeError::MissingVersion)?;
+    if version != PROTOCOL_VERSION {
+        return Err(DecodeError::Version { found: version });
+    }
+    // The message's first field: postcard lays out fields in order.
+    postcard::take_from_bytes::<crate::Header>(rest).map(|(h, _)| h).map_err(DecodeError::Malformed)
+}
+
 /// Bytes `value` takes on the wire inside a message (no version prefix):
 /// what a payload costs a link.
 pub fn encoded_len<T: Serialize + ?Sized>(value: &T) -> usize {

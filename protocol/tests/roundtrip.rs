@@ -10,6 +10,7 @@ use protocol::planning::{KalmanState, PlanReport};
 use protocol::sensor::Reading;
 use protocol::control::{ControlReply, ControlRequest};
 use protocol::orchestrator_to_agent::AgentSpec;
+use protocol::codec::peek_agent_header;
 use protocol::{decode, encode, DecodeError, Header, Message, Pose, SwarmId, Vec2, PROTOCOL_VERSION};
 
 fn header() -> impl Strategy<Value = Header> {
@@ -136,6 +137,21 @@ proptest! {
     #[test]
     fn agent_messages_round_trip(m in agent_message()) {
         prop_assert_eq!(decode::<AgentMessage>(&encode(&m)), Ok(m));
+    }
+
+    /// The header read alone is the decoded message's header.
+    #[test]
+    fn an_agent_message_header_peeks_as_it_decodes(m in agent_message()) {
+        prop_assert_eq!(peek_agent_header(&encode(&m)), Ok(m.header));
+    }
+
+    /// A peek never panics, and on bytes that decode it agrees with decode.
+    #[test]
+    fn a_peek_of_any_bytes_agrees_with_decode(bytes in prop::collection::vec(any::<u8>(), 0..64)) {
+        let peeked = peek_agent_header(&bytes);
+        if let Ok(m) = decode::<AgentMessage>(&bytes) {
+            prop_assert_eq!(peeked, Ok(m.header));
+        }
     }
 
     #[test]

@@ -5,6 +5,7 @@ use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading, Track
 use protocol::agent_to_orchestrator::{Inbox, Upward};
 use protocol::orchestrator_to_agent::{Command, Gone, Tick};
 use protocol::sensor::Reading;
+use protocol::codec::peek_agent_header;
 use protocol::{decode, encode, DecodeError, Header, Pose, SwarmId, Vec2, PROTOCOL_VERSION};
 
 fn hex(bytes: &[u8]) -> String {
@@ -38,6 +39,9 @@ fn agent_message_golden_bytes() {
         "08888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
     );
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(sample_message()));
+    // The header alone: version, swarm, sender, step; payloads unread.
+    assert_eq!(peek_agent_header(&bytes[..12]), Ok(header(3, 1)));
+    assert_eq!(peek_agent_header(&bytes[..11]).map_err(|_| ()), Err(()));
 }
 
 /// The particle-filter payloads are variants 2 and 3, after the grid ones.

@@ -125,16 +125,21 @@ fn rejections(dir: &Path) -> (BTreeMap<(u64, &'static str), u64>, BTreeMap<u64, 
 }
 
 /// From step 1 robot 5 sends only messages rejected for `reason`: every
-/// healthy robot counts each of them once, under that reason and no other.
-/// Its message of step `k` is counted at `k + 1`, or at `k` when it
-/// arrives before the receiver looks (held messages are validated first);
-/// so the run's `STEPS` messages count `STEPS - 1` or `STEPS` times.
-fn rejected_once_per_step_as(dir: &Path, reason: &str) {
+/// robot of `hearers` counts each of them once, under that reason and no
+/// other, and the other healthy robots count none. A message whose header
+/// is good but whose body is not reaches only robot 5's ring neighbours:
+/// the others drop it at the link on its header alone, as a real network
+/// would never have delivered it (`agent/src/inbox.rs`); a bad header is
+/// every robot's to reject. Robot 5's message of step `k` is counted at
+/// `k + 1` (one that arrives early is held, undecoded, until then), at `k`
+/// only if its header is bad; so the run's `STEPS` messages count
+/// `STEPS - 1` or `STEPS` times.
+fn rejected_once_per_step_as(dir: &Path, reason: &str, hearers: &[u64]) {
     let (sums, steps) = rejections(dir);
     for h in HEALTHY {
         for r in ["undecodable", "foreign_swarm", "wrong_sender", "wrong_step", "invalid"] {
             let n = sums.get(&(h, r)).copied().unwrap_or(0);
-            if r == reason {
+            if r == reason && hearers.contains(&h) {
                 assert!((u64::from(STEPS - 1)..=u64::from(STEPS)).contains(&n), "agent {h}, {r}: {n}");
             } else {
                 assert_eq!(n, 0, "agent {h}, {r}");
@@ -143,6 +148,9 @@ fn rejected_once_per_step_as(dir: &Path, reason: &str) {
     }
     assert!(!steps.contains_key(&BROKEN), "robot 5 does not hear itself");
 }
+
+/// Robot 5's neighbours on the ring.
+const NEIGHBOURS: [u64; 2] = [0, 4];
 
 fn exits_of(dir: &Path, agent: u64) -> Vec<serde_json::Value> {
     events(dir).into_iter().filter(|e| e["event"] == "agent_exit" && e["agent"] == agent).collect()
@@ -225,35 +233,35 @@ fn a_robot_that_floods_its_service_costs_only_its_own_messages() {
 #[test]
 fn garbage_bytes_are_counted_undecodable_and_never_fused() {
     let out = broken_run("broken_garbage", &["--garbage-at", "1"], Some(1));
-    rejected_once_per_step_as(&out, "undecodable");
+    rejected_once_per_step_as(&out, "undecodable", &HEALTHY);
 }
 
 #[test]
 fn a_foreign_swarm_id_is_counted_and_never_fused() {
     let out = broken_run("broken_foreign", &["--forge", "foreign-swarm", "--at", "1"], Some(1));
-    rejected_once_per_step_as(&out, "foreign_swarm");
+    rejected_once_per_step_as(&out, "foreign_swarm", &HEALTHY);
 }
 
 #[test]
 fn a_wrong_sender_id_is_counted_and_never_fused() {
     let out = broken_run("broken_sender", &["--forge", "wrong-sender", "--at", "1"], Some(1));
-    rejected_once_per_step_as(&out, "wrong_sender");
+    rejected_once_per_step_as(&out, "wrong_sender", &HEALTHY);
 }
 
 #[test]
 fn a_future_step_is_counted_and_never_fused() {
     let out = broken_run("broken_future", &["--forge", "future-step", "--at", "1"], Some(1));
-    rejected_once_per_step_as(&out, "wrong_step");
+    rejected_once_per_step_as(&out, "wrong_step", &HEALTHY);
 }
 
 #[test]
 fn a_wrong_grid_size_is_counted_and_never_fused() {
     let out = broken_run("broken_grid", &["--forge", "wrong-grid", "--at", "1"], Some(1));
-    rejected_once_per_step_as(&out, "invalid");
+    rejected_once_per_step_as(&out, "invalid", &NEIGHBOURS);
 }
 
 #[test]
 fn nans_are_counted_and_never_fused() {
     let out = broken_run("broken_nan", &["--forge", "nan", "--at", "1"], Some(1));
-    rejected_once_per_step_as(&out, "invalid");
+    rejected_once_per_step_as(&out, "invalid", &NEIGHBOURS);
 }
