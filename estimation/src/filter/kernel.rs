@@ -3,6 +3,7 @@
 //! cell units.
 
 use std::f64::consts::SQRT_2;
+use std::ops::Range;
 
 use super::erf::{erf, normal_interval};
 
@@ -37,64 +38,46 @@ impl Kernel {
     /// Spreads each row of `input` (rows of `len` cells) along the row into
     /// `output` (overwritten). Returns the mass that left the field.
     ///
-    /// A gather per tap, `out[i] += w * in[i - offset]` over the cells both
-    /// ends of which are inside: a contiguous, vectorisable pass per tap.
+    /// A gather per tap, `out[i] += w * in[i - offset]`, over the cells
+    /// between the row's first and last non-zero mass only: the products of
+    /// the others are +0, and adding +0 changes no sum, so the bits are
+    /// those of the whole row (a localised PDF is zero on much of each row).
     pub(crate) fn along_rows(&self, input: &[f64], output: &mut [f64], len: usize) -> f64 {
         let mut dropped = 0.0;
         for (src, dst) in input.chunks_exact(len).zip(output.chunks_exact_mut(len)) {
-            if is_zero(src) {
-                dst.fill(0.0);
-                continue;
-            }
-            for (k, (offset, w)) in self.taps().enumerate() {
-                let (from, to, lost) = split(len, offset);
-                // The first tap writes (and zeroes what it does not reach),
-                // the others add: no separate pass to clear the output.
-                if k == 0 {
-                    dst[to.clone()].iter_mut().zip(&src[from]).for_each(|(o, m)| *o = m * w);
-                    dst[..to.start].fill(0.0);
-                    dst[to.end..].fill(0.0);
-                } else {
+            dst.fill(0.0);
+            let Some(support) = support(src) else { continue };
+            for (offset, w) in self.taps() {
+                let (from, _, lost) = split(len, offset);
+                let from = from.start.max(support.start)..from.end.min(support.end);
+                if !from.is_empty() {
+                    let to = from.start.wrapping_add_signed(offset as isize)..from.end.wrapping_add_signed(offset as isize);
                     dst[to].iter_mut().zip(&src[from]).for_each(|(o, m)| *o += m * w);
                 }
-                dropped += w * src[lost].iter().sum::<f64>();
-            }
-            if self.weights.is_empty() {
-                dst.fill(0.0);
+                let lost = lost.start.max(support.start)..lost.end.min(support.end);
+                if !lost.is_empty() {
+                    dropped += w * src[lost].iter().sum::<f64>();
+                }
             }
         }
         dropped
     }
 
     /// Spreads `input` across its rows (of `len` cells) into `output`
-    /// (overwritten): the same gather with whole rows as the elements.
+    /// (overwritten): the same gather with whole rows as the elements, each
+    /// row over its own span of non-zero masses.
     pub(crate) fn across_rows(&self, input: &[f64], output: &mut [f64], len: usize) -> f64 {
         let rows = input.len() / len;
-        let zero: Vec<bool> = input.chunks_exact(len).map(is_zero).collect();
+        output.fill(0.0);
+        let spans: Vec<Option<Range<usize>>> = input.chunks_exact(len).map(support).collect();
         let mut dropped = 0.0;
-        if self.weights.is_empty() {
-            output.fill(0.0);
-        }
-        for (k, (offset, w)) in self.taps().enumerate() {
+        for (offset, w) in self.taps() {
             let (from, to, lost) = split(rows, offset);
-            if k == 0 {
-                output[..to.start * len].fill(0.0);
-                output[to.end * len..].fill(0.0);
-            }
             for (r_to, r_from) in to.zip(from) {
-                let (dst, src) = (
-                    &mut output[r_to * len..(r_to + 1) * len],
-                    &input[r_from * len..(r_from + 1) * len],
-                );
-                if zero[r_from] {
-                    if k == 0 {
-                        dst.fill(0.0);
-                    }
-                } else if k == 0 {
-                    dst.iter_mut().zip(src).for_each(|(o, m)| *o = m * w);
-                } else {
-                    dst.iter_mut().zip(src).for_each(|(o, m)| *o += m * w);
-                }
+                let Some(span) = &spans[r_from] else { continue };
+                let dst = &mut output[r_to * len + span.start..r_to * len + span.end];
+                let src = &input[r_from * len + span.start..r_from * len + span.end];
+                dst.iter_mut().zip(src).for_each(|(o, m)| *o += m * w);
             }
             dropped += w * input[lost.start * len..lost.end * len].iter().sum::<f64>();
         }
@@ -107,19 +90,18 @@ impl Kernel {
     }
 }
 
-/// For a shift by `offset` along `n` items: the sources that land inside,
-/// where they land, and the sources that leave (one end of the axis).
-/// Whether every mass of `row` is +0: its products with the weights are
-/// then +0 too, and adding +0 changes no sum, so skipping the row gives the
-/// same bits with less work (a localised PDF is zero on most rows).
-fn is_zero(row: &[f64]) -> bool {
-    row.iter().all(|m| m.to_bits() == 0)
+/// The cells from the first to the last of `row` whose mass is not +0
+/// (`None` if there is none). Only +0 is left out: its products with the
+/// weights are +0 too, and adding +0 to a mass (never -0) changes no bit.
+fn support(row: &[f64]) -> Option<Range<usize>> {
+    let first = row.iter().position(|m| m.to_bits() != 0)?;
+    let last = row.iter().rposition(|m| m.to_bits() != 0)?;
+    Some(first..last + 1)
 }
 
-fn split(
-    n: usize,
-    offset: i64,
-) -> (std::ops::Range<usize>, std::ops::Range<usize>, std::ops::Range<usize>) {
+/// For a shift by `offset` along `n` items: the sources that land inside,
+/// where they land, and the sources that leave (one end of the axis).
+fn split(n: usize, offset: i64) -> (Range<usize>, Range<usize>, Range<usize>) {
     let shift = usize::try_from(offset.unsigned_abs()).unwrap_or(usize::MAX).min(n);
     if offset >= 0 {
         (0..n - shift, shift..n, n - shift..n)
@@ -210,5 +192,62 @@ mod tests {
         // Binned N(0.3, 1.5^2): variance ~ sigma^2 + 1/12, less the cut tails.
         let var: f64 = offsets.zip(&k.weights).map(|(m, w)| (m - mean).powi(2) * w).sum();
         assert!((var - (2.25 + 1.0 / 12.0)).abs() < 0.01, "{var}");
+    }
+
+    /// The gather of every tap over whole rows (the first tap writes, the
+    /// others add), mass leaving summed per tap over the lost cells: what
+    /// the passes over each row's non-zero span must equal bit for bit.
+    fn reference(k: &Kernel, input: &[f64], len: usize, along: bool) -> (Vec<u64>, u64) {
+        let rows = input.len() / len;
+        let mut out = vec![0.0; input.len()];
+        for (t, (offset, w)) in k.taps().enumerate() {
+            for r in 0..rows {
+                for c in 0..len {
+                    let (at, n) = if along { (c as i64, len) } else { (r as i64, rows) };
+                    let from = at - offset;
+                    if from < 0 || from >= n as i64 {
+                        continue;
+                    }
+                    let src = if along { r * len + from as usize } else { from as usize * len + c };
+                    let o = &mut out[r * len + c];
+                    *o = if t == 0 { input[src] * w } else { *o + input[src] * w };
+                }
+            }
+        }
+        // In the order of the passes: per row then per tap along rows, per
+        // tap across them.
+        let mut dropped = 0.0;
+        if along {
+            for row in input.chunks_exact(len) {
+                for (offset, w) in k.taps() {
+                    dropped += w * row[split(len, offset).2].iter().sum::<f64>();
+                }
+            }
+        } else {
+            for (offset, w) in k.taps() {
+                let lost = split(rows, offset).2;
+                dropped += w * input[lost.start * len..lost.end * len].iter().sum::<f64>();
+            }
+        }
+        (out.iter().map(|m| m.to_bits()).collect(), dropped.to_bits())
+    }
+
+    proptest::proptest! {
+        /// Skipping the zero masses at the ends of rows, and zero rows,
+        /// changes no bit of the result or of the mass that left.
+        #[test]
+        fn spans_give_the_bits_of_whole_rows(
+            shift in -6.0..6.0f64,
+            sigma in 0.0..2.5f64,
+            masses in proptest::collection::vec(proptest::prop_oneof![3 => proptest::strategy::Just(0.0), 2 => 0.0..1.0f64], 48),
+        ) {
+            let k = Kernel::new(shift, sigma, 8);
+            let (mut along, mut across) = (vec![f64::NAN; 48], vec![f64::NAN; 48]);
+            let da = k.along_rows(&masses, &mut along, 8);
+            let dc = k.across_rows(&masses, &mut across, 8);
+            let bits = |v: &[f64]| v.iter().map(|m| m.to_bits()).collect::<Vec<u64>>();
+            proptest::prop_assert_eq!((bits(&along), da.to_bits()), reference(&k, &masses, 8, true));
+            proptest::prop_assert_eq!((bits(&across), dc.to_bits()), reference(&k, &masses, 8, false));
+        }
     }
 }

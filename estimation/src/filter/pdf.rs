@@ -22,6 +22,20 @@ pub(crate) fn zero_negligible(masses: &mut [f64], total: f64) {
     masses.iter_mut().for_each(|m| *m = if *m >= cut { *m } else { 0.0 });
 }
 
+/// [`zero_negligible`] then [`total`], in one pass and to the same bits.
+pub(crate) fn zero_negligible_total(masses: &mut [f64], total: f64) -> f64 {
+    let cut = NEGLIGIBLE_MASS * total;
+    let mut lanes = [0.0; 8];
+    for chunk in masses.chunks_mut(8) {
+        for (s, m) in lanes.iter_mut().zip(chunk) {
+            *m = if *m >= cut { *m } else { 0.0 };
+            *s += *m;
+        }
+    }
+    let [a, b, c, d, e, f, g, h] = lanes;
+    ((a + b) + (c + d)) + ((e + f) + (g + h))
+}
+
 /// The sum of `masses` in one fixed order that vectorises: eight running
 /// sums over the cells' indices mod 8, then those added pairwise. A plain
 /// left-to-right sum is one dependent add per cell, several times slower
@@ -82,15 +96,16 @@ impl Pdf {
         true
     }
 
-    /// Takes `masses` (one per cell) normalised, if their total is positive
-    /// and finite; otherwise keeps the PDF as it was and returns false.
-    pub(crate) fn set_normalised(&mut self, mut masses: Vec<f64>) -> bool {
-        let total = total(&masses);
+    /// Takes `masses` (one per cell, summing to `total`) divided by
+    /// `total`, if it is positive and finite, handing the old masses back
+    /// in `masses` for reuse; otherwise keeps the PDF as it was and returns
+    /// false.
+    pub(crate) fn set_normalised(&mut self, masses: &mut Vec<f64>, total: f64) -> bool {
         if masses.len() != self.mass.len() || !(total > 0.0 && total.is_finite()) {
             return false;
         }
         masses.iter_mut().for_each(|m| *m /= total);
-        self.mass = masses;
+        std::mem::swap(&mut self.mass, masses);
         true
     }
 

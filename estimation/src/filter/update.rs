@@ -5,6 +5,8 @@
 //! and a straight product would underflow to an all-zero grid long before
 //! the evidence is actually contradictory.
 
+use std::cell::RefCell;
+
 use protocol::sensor::{Reading, SensorSpec};
 use protocol::{Pose, Step};
 
@@ -12,7 +14,7 @@ use super::error::Divergence;
 use super::grid::Grid;
 use super::log_sum::{LogSum, MAX_TERMS};
 use super::map_cache::{MapCache, ObservationKey};
-use super::pdf::{total, zero_negligible, Pdf};
+use super::pdf::{total, zero_negligible_total, Pdf};
 use wide::f64x4;
 
 use crate::fastmath::{exp_nonpositive_x4, EXP_FLOOR};
@@ -115,14 +117,15 @@ fn alive_max(prior: &[f64], sum: &LogSum) -> f64 {
     best.to_array().into_iter().fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// `p exp(sum - max)` per cell, four cells at a time; 0 where the cell is
-/// dead, and where it is more than `-EXP_FLOOR` below the best (`exp` is 0
-/// there), without its `exp` when all four are.
-fn fast_product(prior: &[f64], sum: &LogSum, max: f64) -> Vec<f64> {
+/// `p exp(sum - max)` per cell into `out`, four cells at a time; 0 where
+/// the cell is dead, and where it is more than `-EXP_FLOOR` below the best
+/// (`exp` is 0 there), without its `exp` when all four are.
+fn fast_product(prior: &[f64], sum: &LogSum, max: f64, out: &mut Vec<f64>) {
     let (hi, lo) = sum.parts();
     let splat = f64x4::splat;
     let floor = splat(max + EXP_FLOOR);
-    let mut out = vec![0.0; prior.len()];
+    out.clear();
+    out.resize(prior.len(), 0.0);
     for (i, chunk) in out.chunks_mut(4).enumerate() {
         let (p, v, alive) = lanes(prior, hi, lo, 4 * i);
         let live = alive & v.simd_gt(floor);
@@ -133,10 +136,16 @@ fn fast_product(prior: &[f64], sum: &LogSum, max: f64) -> Vec<f64> {
             chunk.copy_from_slice(&m[..chunk.len()]);
         }
     }
-    out
 }
 
-/// `pdf * exp(sum)`, normalised, negligible masses zero ([`zero_negligible`]).
+thread_local! {
+    /// The posterior's masses before they replace the prior's, which are
+    /// kept here for the next update: no allocation per update.
+    static MASSES: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
+
+/// `pdf * exp(sum)`, normalised, negligible masses zero
+/// ([`zero_negligible_total`]).
 ///
 /// Fast form: `p * exp(sum - max sum)`, one `exp` per cell and no `ln`.
 /// Its factors are at most 1 and the best cell's is 1, so the product
@@ -144,13 +153,17 @@ fn fast_product(prior: &[f64], sum: &LogSum, max: f64) -> Vec<f64> {
 /// best cell; the total says when, and the exact form
 /// `exp(ln p + sum - max)` then takes over.
 fn posterior(pdf: &mut Pdf, sum: &LogSum) -> Result<(), Divergence> {
-    let alive = |p: f64| p > 0.0; // false for NaN as well as for 0
     let max = alive_max(pdf.as_slice(), sum);
     if max == f64::NEG_INFINITY {
         return Err(Divergence::NoConsistentCell);
     }
-    let mut masses = fast_product(pdf.as_slice(), sum, max);
-    let mut mass = total(&masses);
+    MASSES.with(|masses| product(pdf, sum, max, &mut masses.borrow_mut()))
+}
+
+fn product(pdf: &mut Pdf, sum: &LogSum, max: f64, masses: &mut Vec<f64>) -> Result<(), Divergence> {
+    let alive = |p: f64| p > 0.0; // false for NaN as well as for 0
+    fast_product(pdf.as_slice(), sum, max, masses);
+    let mut mass = total(masses);
     if !(mass > MIN_FAST_TOTAL && mass.is_finite()) {
         let log_post = pdf.as_slice().iter().zip(sum.values()).map(|(&p, l)| {
             if alive(p) {
@@ -166,10 +179,10 @@ fn posterior(pdf: &mut Pdf, sum: &LogSum) -> Result<(), Divergence> {
         // Shifting by the maximum puts the best cell at exp(0) = 1, so the
         // sum cannot underflow.
         masses.iter_mut().zip(log_post).for_each(|(m, l)| *m = (l - max).exp());
-        mass = total(&masses);
+        mass = total(masses);
     }
-    zero_negligible(&mut masses, mass);
-    if pdf.set_normalised(masses) {
+    let mass = zero_negligible_total(masses, mass);
+    if pdf.set_normalised(masses, mass) {
         Ok(())
     } else {
         // Unreachable with a finite maximum, but a PDF must never be left
