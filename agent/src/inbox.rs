@@ -199,6 +199,7 @@ mod tests {
                 wrong_sender: 1,
                 wrong_step: 1,
                 invalid: 2,
+                never_came: 0,
             }
         );
     }

@@ -127,6 +127,7 @@ impl Agent {
         arrivals.splice(0..0, std::mem::take(&mut self.held));
         let (missing, waited) = peer_wait::complete(&mut arrivals, tick, &self.spec, transport);
         self.waits.add(&missing, waited);
+        stats.never_came = u32::try_from(missing.len()).unwrap_or(u32::MAX);
         if !missing.is_empty() {
             warn!(step = k, ?missing, "these neighbours' messages of the step before never came");
         }
@@ -268,10 +269,18 @@ fn steps(agent: &mut Agent, transport: &mut dyn Transport) -> Result<Exit, RunEr
     let parent = std::os::unix::process::parent_id();
     let mut last_step = 0;
     loop {
-        let bytes = match transport.next_command(IDLE_CHECK)? {
-            Wake::Command(bytes) => bytes,
-            Wake::Terminate => return Ok(Exit::Terminated),
-            Wake::Idle => {
+        let bytes = match transport.next_command(IDLE_CHECK) {
+            // The transport saw the orchestrator go (over Zenoh: its
+            // liveliness token disappeared, as on another host, where no
+            // parent-death signal reaches).
+            Err(TransportError::Disconnected) => {
+                warn!("orchestrator gone; exiting");
+                return Ok(Exit::Orphaned);
+            }
+            Err(e) => return Err(e.into()),
+            Ok(Wake::Command(bytes)) => bytes,
+            Ok(Wake::Terminate) => return Ok(Exit::Terminated),
+            Ok(Wake::Idle) => {
                 if std::os::unix::process::parent_id() != parent {
                     warn!("orchestrator gone; exiting");
                     return Ok(Exit::Orphaned);

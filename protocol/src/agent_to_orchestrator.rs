@@ -34,6 +34,12 @@ pub struct Inbox {
     pub wrong_step: u32,
     /// Failed validation (NaN, id out of range, oversized, ...).
     pub invalid: u32,
+    /// Neighbours whose message of the step before had still not come when
+    /// the agent's bounded wait for it ended (a transport that does not
+    /// order peers before ticks, Zenoh: `agent::peer_wait`); 0 over shared
+    /// memory, where nothing waits. Not part of [`Inbox::rejected`]: these
+    /// messages never arrived at all (protocol v9).
+    pub never_came: u32,
 }
 
 impl Inbox {

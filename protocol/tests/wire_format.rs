@@ -35,7 +35,7 @@ fn agent_message_golden_bytes() {
     let bytes = encode(&sample_message());
     assert_eq!(
         hex(&bytes),
-        "08888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
+        "09888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
     );
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(sample_message()));
 }
@@ -53,7 +53,7 @@ fn particle_payload_golden_bytes() {
     let bytes = encode(&m);
     // payloads: 2; LifoPf = 02, no pairs; FifoPf = 03, no pairs, one row
     // (time 1, bitmap of one byte 0x03).
-    assert_eq!(hex(&bytes), "08888e98a8c0e08081010103020200030001010103");
+    assert_eq!(hex(&bytes), "09888e98a8c0e08081010103020200030001010103");
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(m));
 }
 
@@ -73,7 +73,7 @@ fn tick_golden_bytes() {
     let bytes = encode(&tick);
     assert_eq!(
         hex(&bytes),
-        "0800888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e400000000000004440010206"
+        "0900888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e400000000000004440010206"
     );
     assert_eq!(decode::<Command>(&bytes), Ok(tick));
 }
@@ -109,4 +109,25 @@ fn a_message_of_one_kind_does_not_decode_as_another() {
     let up = encode(&Upward::Ready { header: header(0, 4), pid: 77 });
     assert!(decode::<AgentMessage>(&up).is_err());
     let _ = Inbox::default();
+}
+
+/// v9: a report's inbox ends with `never_came`, the neighbours' messages
+/// of the step before that never came within the agent's wait.
+#[test]
+fn report_inbox_golden_bytes() {
+    use protocol::agent_to_orchestrator::Report;
+    let inbox = Inbox { accepted: 4, link_down: 1, never_came: 2, ..Inbox::default() };
+    let report = Upward::Report(Report {
+        header: header(5, 3),
+        pose: Pose { x: 0.0, y: 0.0, theta: 0.0 },
+        readings: vec![],
+        estimates: vec![],
+        inbox,
+        plan: None,
+    });
+    let bytes = encode(&report);
+    // ... readings 00, estimates 00, inbox 04 01 00 00 00 00 00 02, plan 00.
+    assert!(hex(&bytes).ends_with("0000040100000000000200"), "{}", hex(&bytes));
+    assert_eq!(decode::<Upward>(&bytes), Ok(report));
+    assert_eq!(inbox.rejected(), 0, "what never came was never rejected");
 }

@@ -73,6 +73,10 @@ pub struct MessageSummary {
     pub accepted: u64,
     pub dropped_link_down: u64,
     pub rejected: u64,
+    /// Neighbours' messages of the step before that had not come when an
+    /// agent's bounded wait for them ended (over Zenoh; 0 over shared
+    /// memory), summed over agents and steps.
+    pub never_came: u64,
 }
 
 /// `planning`: one entry per planned robot.
@@ -122,7 +126,7 @@ mod tests {
             "steps_completed": 50,
             "agents_lost": [{ "agent": 2, "step": 20, "code": null, "signal": 9 }],
             "topology": { "frequently_jointly_strongly_connected": true, "interval_bound_t_u": 1, "dissemination_bound_n_t_u": null },
-            "messages": { "accepted": 10, "dropped_link_down": 2, "rejected": 0 },
+            "messages": { "accepted": 10, "dropped_link_down": 2, "rejected": 0, "never_came": 0 },
             "planning": { "agents": [{ "agent": 0, "first_detection": 3, "localised_at": null, "in_view_after_detection": 0.75,
                 "min_clearance": null, "solve_us_median": 900, "solve_us_p99": 4100, "fallbacks": 0, "final_error": 0.25 }] },
         });

@@ -93,8 +93,11 @@ fn facts(out: &mut String, records: &[Loaded], bound: Option<u64>) {
         if let Some(m) = r.summary.as_ref().and_then(|s| s.messages.as_ref()) {
             let _ = writeln!(
                 out,
-                "| messages | {} accepted, {} dropped (link down), {} rejected |",
-                m.accepted, m.dropped_link_down, m.rejected
+                "| messages | {} accepted, {} dropped (link down), {} rejected{} |",
+                m.accepted,
+                m.dropped_link_down,
+                m.rejected,
+                if m.never_came > 0 { format!(", {} never came", m.never_came) } else { String::new() }
             );
         }
         if let Some(w) = r.summary.as_ref().and_then(|s| s.wall_time_s) {

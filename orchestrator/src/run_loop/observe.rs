@@ -100,6 +100,9 @@ impl Observer for RecordRows {
                 }
             }
             let inbox = report.inbox;
+            if inbox.never_came > 0 {
+                record.event(k, "messages_never_came", json!({ "agent": agent, "never_came": inbox.never_came }))?;
+            }
             if inbox.rejected() > 0 {
                 record.event(k, "messages_rejected", json!({
                     "agent": agent,

@@ -76,6 +76,7 @@ impl Scoreboard {
             self.inbox.wrong_sender += i.wrong_sender;
             self.inbox.wrong_step += i.wrong_step;
             self.inbox.invalid += i.invalid;
+            self.inbox.never_came += i.never_came;
             // The scenario's estimators only, as the summary lists them.
             let listed = report.estimates.iter().filter(|e| self.estimators.iter().any(|n| n == e.estimator.name()));
             step_rows.extend(rows(k, i64::from(*agent), listed, state));
@@ -137,6 +138,7 @@ impl Scoreboard {
                 accepted: u64::from(self.inbox.accepted),
                 dropped_link_down: u64::from(self.inbox.link_down),
                 rejected: u64::from(self.inbox.rejected()),
+                never_came: u64::from(self.inbox.never_came),
             }),
             planning: (!self.plans.is_empty()).then(|| PlanningSummary { agents: self.plans.summary_agents() }),
         }
