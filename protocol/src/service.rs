@@ -34,6 +34,33 @@ pub fn orchestrator_wake(swarm: SwarmId) -> String {
     format!("swarm/{swarm}/orchestrator/wake")
 }
 
+/// The liveliness token of agent `id`'s process `pid` over Zenoh: there
+/// while its session is, gone when the process dies or its host becomes
+/// unreachable (the session's lease runs out). The pid tells one process
+/// of a robot from its restarted successor.
+pub fn agent_alive(swarm: SwarmId, id: AgentId, pid: u32) -> String {
+    format!("swarm/{swarm}/alive/agent/{id}/{pid}")
+}
+
+/// Every agent's liveliness token of a run: `(id, pid)` of a key that
+/// [`agent_alive`] made, if it is one.
+pub fn parse_agent_alive(swarm: SwarmId, key: &str) -> Option<(AgentId, u32)> {
+    let rest = key.strip_prefix(&format!("swarm/{swarm}/alive/agent/"))?;
+    let (id, pid) = rest.split_once('/')?;
+    Some((id.parse().ok()?, pid.parse().ok()?))
+}
+
+/// The key expression matching every [`agent_alive`] token of a run.
+pub fn agents_alive(swarm: SwarmId) -> String {
+    format!("swarm/{swarm}/alive/agent/*/*")
+}
+
+/// The orchestrator's liveliness token over Zenoh: an agent whose
+/// orchestrator's token disappears exits, on whatever host it runs.
+pub fn orchestrator_alive(swarm: SwarmId) -> String {
+    format!("swarm/{swarm}/alive/orchestrator")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -46,5 +73,14 @@ mod tests {
         assert_ne!(agent_buffer(a, 0), agent_buffer(a, 1));
         assert_eq!(agent_buffer(a, 3), "swarm/0000000000000001/agent/3/buffer");
         assert!(resource_prefix(a).contains(&a.to_string()));
+    }
+
+    #[test]
+    fn liveliness_keys_give_back_their_agent_and_pid() {
+        let a = SwarmId(7);
+        assert_eq!(parse_agent_alive(a, &agent_alive(a, 12, 4321)), Some((12, 4321)));
+        assert_eq!(parse_agent_alive(SwarmId(8), &agent_alive(a, 12, 4321)), None);
+        assert_eq!(parse_agent_alive(a, &orchestrator_alive(a)), None);
+        assert_eq!(parse_agent_alive(a, "swarm/0000000000000007/alive/agent/x/1"), None);
     }
 }

@@ -36,6 +36,7 @@ pub mod router;
 
 use std::net::{Ipv4Addr, TcpListener};
 
+use ::zenoh::liveliness::LivelinessToken;
 use ::zenoh::pubsub::Publisher;
 use ::zenoh::qos::{CongestionControl, Priority};
 use ::zenoh::{Config, Session, Wait};
@@ -142,12 +143,28 @@ fn free_endpoint() -> Result<String, OpenError> {
     Ok(format!("tcp/127.0.0.1:{port}"))
 }
 
+/// Whether `value` is a TCP endpoint, `tcp/HOST:PORT`: HOST an IPv4
+/// address, a bracketed IPv6 one or a name (a swarm across machines, issue
+/// 14), PORT 1-65535.
+pub fn is_tcp_endpoint(value: &str) -> bool {
+    let Some((host, port)) = value.strip_prefix("tcp/").and_then(|a| a.rsplit_once(':')) else {
+        return false;
+    };
+    let host_ok = match host.strip_prefix('[').and_then(|h| h.strip_suffix(']')) {
+        Some(v6) => v6.parse::<std::net::Ipv6Addr>().is_ok(),
+        None => {
+            !host.is_empty()
+                && host
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '.' || c == '-')
+        }
+    };
+    host_ok && port.parse::<u16>().is_ok_and(|p| p > 0)
+}
+
 /// Whether `value` looks like the endpoint a router hands out.
 fn check_endpoint(var: &'static str, value: &str) -> Result<(), OpenError> {
-    let ok = value
-        .strip_prefix("tcp/")
-        .is_some_and(|addr| addr.parse::<std::net::SocketAddr>().is_ok());
-    if ok {
+    if is_tcp_endpoint(value) {
         Ok(())
     } else {
         Err(OpenError::Endpoint {
@@ -171,6 +188,55 @@ fn key(name: &str) -> Result<::zenoh::key_expr::KeyExpr<'static>, OpenError> {
         });
     }
     Ok(ke)
+}
+
+/// A key expression that may hold wildcards (a liveliness subscription).
+fn key_pattern(name: &str) -> Result<::zenoh::key_expr::KeyExpr<'static>, OpenError> {
+    ::zenoh::key_expr::KeyExpr::try_from(name.to_owned()).map_err(|e| OpenError::Key {
+        key: name.to_owned(),
+        reason: e.to_string(),
+    })
+}
+
+/// Declares this session's liveliness token on `name`: it disappears for
+/// every subscriber when the session closes or its lease runs out (the
+/// process died, or its host cannot be reached for a lease, 10 s).
+fn token(session: &Session, name: &str) -> Result<LivelinessToken, OpenError> {
+    session
+        .liveliness()
+        .declare_token(key(name)?)
+        .wait()
+        .map_err(|e| OpenError::Declare {
+            what: "liveliness token",
+            key: name.to_owned(),
+            reason: e.to_string(),
+        })
+}
+
+/// Watches the liveliness tokens matching `name`: `each(key, alive)` for
+/// every token that appears (`true`, those already there included) or
+/// disappears (`false`).
+fn watch(
+    session: &Session,
+    name: &str,
+    each: impl Fn(&str, bool) + Send + Sync + 'static,
+) -> Result<::zenoh::pubsub::Subscriber<()>, OpenError> {
+    session
+        .liveliness()
+        .declare_subscriber(key_pattern(name)?)
+        .history(true)
+        .callback(move |sample| {
+            each(
+                sample.key_expr().as_str(),
+                sample.kind() == ::zenoh::sample::SampleKind::Put,
+            )
+        })
+        .wait()
+        .map_err(|e| OpenError::Declare {
+            what: "liveliness subscriber",
+            key: name.to_owned(),
+            reason: e.to_string(),
+        })
 }
 
 /// A publisher on one key with the backend's QoS: reliable, blocking,

@@ -2,7 +2,11 @@
 //! run's router, a publisher on its own buffer key and on its report key,
 //! and a subscriber on its command key and on every other agent's buffer
 //! key. The subscribers' callbacks (Zenoh's threads) push into one
-//! [`Inbox`]; the agent's thread takes from it.
+//! [`Inbox`]; the agent's thread takes from it. The process declares a
+//! liveliness token ([`service::agent_alive`]) that the orchestrator
+//! watches, and watches the orchestrator's: when that one goes, waiting
+//! for a command fails with [`TransportError::Disconnected`] and the agent
+//! exits, wherever it runs.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
@@ -12,7 +16,7 @@ use ::zenoh::pubsub::Subscriber;
 use ::zenoh::Session;
 use protocol::{service, AgentId, SwarmId};
 
-use super::{check_endpoint, open, subscribe, Outlet, Role};
+use super::{check_endpoint, open, subscribe, token, watch, Outlet, Role};
 use crate::{Arrival, Transport, TransportError, Wake, ZENOH_ENDPOINT_VAR};
 
 /// Longest single wait for a command: a termination signal does not wake
@@ -23,6 +27,9 @@ const SIGNAL_SLICE: Duration = Duration::from_millis(50);
 struct Queues {
     commands: VecDeque<Vec<u8>>,
     arrivals: Vec<Arrival>,
+    /// The orchestrator's liveliness token disappeared: its process died,
+    /// or this host lost it for a lease.
+    orchestrator_gone: bool,
 }
 
 /// What the callbacks fill and the agent empties.
@@ -66,6 +73,8 @@ pub struct ZenohPorts {
     stop: fn() -> bool,
     /// Undeclared when dropped, so they live as long as the ports.
     _subscribers: Vec<Subscriber<()>>,
+    /// This process's liveliness token, which the orchestrator watches.
+    _alive: ::zenoh::liveliness::LivelinessToken,
     /// Declared last, so dropped last (after its ports): the last handle
     /// closes the session, which tells the router at once.
     _session: Session,
@@ -118,14 +127,29 @@ impl ZenohPorts {
                 },
             )?);
         }
+        let orchestrator = Arc::clone(&inbox);
+        subscribers.push(watch(
+            &session,
+            &service::orchestrator_alive(swarm),
+            move |_, alive| {
+                if !alive {
+                    orchestrator.push(|q| q.orchestrator_gone = true);
+                }
+            },
+        )?);
         let buffer = Outlet::declare(&session, &service::agent_buffer(swarm, me))?;
         let report = Outlet::declare(&session, &service::agent_report(swarm, me))?;
+        let alive = token(
+            &session,
+            &service::agent_alive(swarm, me, std::process::id()),
+        )?;
         Ok(Self {
             inbox,
             buffer,
             report,
             stop,
             _subscribers: subscribers,
+            _alive: alive,
             _session: session,
         })
     }
@@ -144,6 +168,11 @@ impl Transport for ZenohPorts {
                 .wait_until(left.min(SIGNAL_SLICE), |q| !q.commands.is_empty());
             if let Some(bytes) = queues.commands.pop_front() {
                 return Ok(Wake::Command(bytes));
+            }
+            // After every command it sent (a shutdown among them): no
+            // parent-death signal reaches an agent on another host.
+            if queues.orchestrator_gone {
+                return Err(TransportError::Disconnected);
             }
             if left.is_zero() {
                 return Ok(Wake::Idle);

@@ -217,3 +217,62 @@ fn an_agent_without_a_router_fails_to_open() {
         .expect("opened with nobody listening");
     assert!(err.to_string().contains(&endpoint), "{err}");
 }
+
+#[test]
+fn endpoints_may_name_their_host() {
+    for good in [
+        "tcp/10.77.0.1:7447",
+        "tcp/robot-b.local:7447",
+        "tcp/[::1]:7447",
+    ] {
+        assert!(is_tcp_endpoint(good), "{good:?}");
+    }
+    for bad in [
+        "tcp/:7447",
+        "tcp/a b:1",
+        "tcp/host:0",
+        "tcp/[nope]:1",
+        "tcp/h:x",
+    ] {
+        assert!(!is_tcp_endpoint(bad), "{bad:?}");
+    }
+}
+
+/// A dead agent process's token goes, and the router says which robot and
+/// process: the supervision of agents on another host, where no exit
+/// status comes back.
+#[test]
+fn the_router_hears_an_agent_vanish() {
+    let (router, mut agents) = star(0x5a_07, 3);
+    assert!(router.vanished().is_empty());
+    drop(agents.remove(1));
+    let deadline = Instant::now() + WAIT;
+    let mut gone = Vec::new();
+    while gone.is_empty() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+        gone = router.vanished();
+    }
+    assert_eq!(gone, [(1, std::process::id())]);
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(router.vanished().is_empty(), "only the one that went");
+}
+
+/// An agent whose orchestrator's token goes stops waiting for commands,
+/// but only after the commands that were sent before.
+#[test]
+fn an_agent_hears_its_orchestrator_go() {
+    let (router, mut agents) = star(0x5a_08, 1);
+    router.command(0, b"last").unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    drop(router);
+    assert_eq!(
+        agents[0].next_command(WAIT).unwrap(),
+        Wake::Command(b"last".to_vec())
+    );
+    let started = Instant::now();
+    match agents[0].next_command(WAIT) {
+        Err(crate::TransportError::Disconnected) => {}
+        other => panic!("expected the orchestrator gone, got {other:?}"),
+    }
+    assert!(started.elapsed() < WAIT);
+}
