@@ -49,17 +49,21 @@ impl Bus {
         swarm: SwarmId,
         n: usize,
         limits: &TransportLimits,
+        listen: Option<&str>,
     ) -> Result<Self, OpenError> {
         match kind {
             TransportKind::Iox | TransportKind::Memory => {
                 Ok(Bus::Iox(IoxBus::open(swarm, n, limits)?))
             }
             #[cfg(feature = "zenoh")]
-            TransportKind::Zenoh => Ok(Bus::Zenoh(transport::zenoh::router::Router::open(
-                swarm, n,
+            TransportKind::Zenoh => Ok(Bus::Zenoh(transport::zenoh::router::Router::open_on(
+                swarm, n, listen,
             )?)),
             #[cfg(not(feature = "zenoh"))]
-            TransportKind::Zenoh => Err(OpenError::NoZenoh),
+            TransportKind::Zenoh => {
+                let _ = listen;
+                Err(OpenError::NoZenoh)
+            }
         }
     }
 
@@ -90,6 +94,17 @@ impl Bus {
             Bus::Iox(bus) => bus.reports(deadline),
             #[cfg(feature = "zenoh")]
             Bus::Zenoh(router) => router.reports(deadline),
+        }
+    }
+
+    /// The agent processes (robot, own pid) whose Zenoh liveliness went
+    /// since the last call: dead, or on a host not heard from for a lease.
+    /// iceoryx2 has none: its agents are all children of `swarm`.
+    pub fn vanished(&self) -> Vec<(AgentId, u32)> {
+        match self {
+            Bus::Iox(_) => Vec::new(),
+            #[cfg(feature = "zenoh")]
+            Bus::Zenoh(router) => router.vanished(),
         }
     }
 

@@ -7,6 +7,7 @@ pub mod run_loop;
 pub mod config;
 pub mod control;
 pub mod fds;
+pub mod hosts;
 pub mod links;
 pub mod report;
 pub mod run;

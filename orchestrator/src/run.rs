@@ -123,7 +123,13 @@ fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &
         transport: transport.name(),
     };
     match record::RunInfo::of_scenario(scenario.record_json(), provenance) {
-        Ok(info) => info.to_json(),
+        Ok(info) => {
+            let mut json = info.to_json();
+            if let (Value::Object(keys), false) = (&mut json, scenario.supervision.hosts.is_empty()) {
+                keys.insert("hosts".into(), scenario.supervision.hosts.to_json());
+            }
+            json
+        }
         // The scenario's own JSON lacks a key RunInfo requires: a bug,
         // and the record still gets the scenario rather than nothing.
         Err(e) => {
@@ -175,6 +181,13 @@ pub fn check_transport(scenario: &Scenario, transport: TransportKind) -> Result<
     let program = scenario.supervision.programs.iter().position(Option::is_some).map(|i| format!("robots[{i}].program"));
     let restart = matches!(scenario.supervision.restart, crate::supervise::RestartPolicy::OnFailure { .. })
         .then(|| "supervision.restart = \"on-failure\"".to_owned());
+    if !scenario.supervision.hosts.is_empty() && transport != TransportKind::Zenoh {
+        return Err(RunError::Refused(format!(
+            "the config places robots on hosts or names a router address ([[hosts]], [zenoh]), which only --transport zenoh \
+             can reach, not --transport {}",
+            transport.name()
+        )));
+    }
     match scheduled.or(program).or(restart).and_then(|what| transport.refuses(&what)) {
         Some(reason) => Err(RunError::Refused(reason)),
         None => Ok(()),
@@ -215,7 +228,8 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
         .name("clock".into())
         .spawn(move || -> Result<ClockEnd, RunError> {
             let scenario = clock_scenario;
-            let bus = match Bus::open(transport, swarm, n, &limits) {
+            let listen = scenario.supervision.hosts.listen.as_deref();
+            let bus = match Bus::open(transport, swarm, n, &limits, listen) {
                 Ok(bus) => {
                     let _ = ready_tx.send(Ok(bus.endpoint()));
                     bus
@@ -317,10 +331,9 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     };
 
     let mut supervisor = Supervisor::default();
-    if let Some(endpoint) = &endpoint {
-        // Every agent process of the run, restarts included, connects there.
-        supervisor.set_env(transport::ZENOH_ENDPOINT_VAR, endpoint);
-    }
+    // Every agent process of the run, restarts included, starts on its
+    // host and connects to the router (if the bus has one).
+    supervisor.place(scenario.supervision.hosts.clone(), endpoint);
     let spawned = spawn_all(&mut supervisor, &scenario, swarm, &program, &log_dir, &life_tx, transport).await;
     if let Err(e) = spawned {
         supervisor.reap_all(Duration::ZERO).await;
@@ -346,9 +359,10 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             }
             Some(request) = sup_rx.recv() => match request {
                 SupervisorRequest::Kill { agent } => supervisor.kill(agent),
+                SupervisorRequest::Abandon { agent } => supervisor.abandon(agent),
                 SupervisorRequest::Restart { agent, spec } => {
                     let robot_program = scenario.supervision.program(agent, &program);
-                    let input = match supervisor.spawn(robot_program, agent, spec, &log_dir, life_tx.clone()).await {
+                    let input = match supervisor.spawn(&robot_program, agent, spec, &log_dir, life_tx.clone()).await {
                         Ok(pid) => ClockInput::Started { agent, pid },
                         Err(e) => ClockInput::StartFailed { agent, reason: e.to_string() },
                     };
@@ -401,7 +415,7 @@ async fn spawn_all(
     }
     for (id, spec) in specs {
         let robot_program = scenario.supervision.program(id, program);
-        supervisor.spawn(robot_program, id, spec, log_dir, life_tx.clone()).await?;
+        supervisor.spawn(&robot_program, id, spec, log_dir, life_tx.clone()).await?;
     }
     Ok(())
 }

@@ -11,6 +11,8 @@ use std::time::Duration;
 
 use protocol::AgentId;
 use tokio::io::AsyncWriteExt;
+
+use crate::hosts::Hosts;
 use tokio::process::Command;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
@@ -36,6 +38,10 @@ pub enum SupervisorRequest {
     Kill { agent: AgentId },
     /// Start agent `agent` again with this (encoded) spec.
     Restart { agent: AgentId, spec: Vec<u8> },
+    /// Agent `agent`'s host is unreachable and it is recorded lost: end
+    /// what runs its process here (the launcher, e.g. ssh), not counted as
+    /// a requested kill.
+    Abandon { agent: AgentId },
 }
 
 /// How agents are started: the `agent` binary beside `swarm` (the two are
@@ -125,12 +131,21 @@ pub enum RestartPolicy {
 pub struct Supervision {
     pub restart: RestartPolicy,
     pub programs: Vec<Option<AgentProgram>>,
+    /// Which robots run on which host, and how (`[zenoh]`, `[[hosts]]`).
+    pub hosts: Hosts,
 }
 
 impl Supervision {
-    /// The program robot `agent` runs: its override, else `default`.
-    pub fn program<'a>(&'a self, agent: AgentId, default: &'a AgentProgram) -> &'a AgentProgram {
-        self.programs.get(usize::from(agent)).and_then(Option::as_ref).unwrap_or(default)
+    /// The program robot `agent` runs: its override, else its host's
+    /// agent program (with `default`'s arguments), else `default`.
+    pub fn program(&self, agent: AgentId, default: &AgentProgram) -> AgentProgram {
+        if let Some(p) = self.programs.get(usize::from(agent)).and_then(Option::as_ref) {
+            return p.clone();
+        }
+        match self.hosts.of(agent).and_then(|h| h.program.clone()) {
+            Some(path) => AgentProgram { path, args: default.args.clone() },
+            None => default.clone(),
+        }
     }
 }
 
@@ -158,9 +173,12 @@ pub const ORCHESTRATOR_PID_VAR: &str = "SWARM_ORCHESTRATOR_PID";
 #[derive(Default)]
 pub struct Supervisor {
     children: Vec<Child>,
-    /// Set in every process started, restarts included (the Zenoh
-    /// router's endpoint).
+    /// Set in every process started, restarts included.
     env: Vec<(String, String)>,
+    /// Where each robot runs; with `router`, where its agent connects.
+    hosts: Hosts,
+    /// The Zenoh router's endpoint, for a run over Zenoh.
+    router: Option<String>,
     /// Per robot, how many of its processes were killed on request
     /// (`swarm ctl kill`, a scheduled kill) while they ran.
     kills_requested: BTreeMap<AgentId, usize>,
@@ -234,6 +252,24 @@ impl Supervisor {
         self.env.push((key.to_owned(), value.to_owned()));
     }
 
+    /// Starts every robot on its host (through the host's launcher), and,
+    /// with `router` (a run over Zenoh), tells each agent the endpoint it
+    /// connects to: its host's, else the router's own.
+    pub fn place(&mut self, hosts: Hosts, router: Option<String>) {
+        self.hosts = hosts;
+        self.router = router;
+    }
+
+    /// The environment of robot `agent`'s process.
+    fn env_of(&self, agent: Option<AgentId>) -> Vec<(String, String)> {
+        let mut env = self.env.clone();
+        if let Some(router) = &self.router {
+            let endpoint = agent.map_or_else(|| router.clone(), |a| self.hosts.endpoint_of(a, router));
+            env.push((transport::ZENOH_ENDPOINT_VAR.to_owned(), endpoint));
+        }
+        env
+    }
+
     /// Starts agent `agent`, writes `spec` (encoded) to its stdin, and
     /// watches it. Returns its pid.
     pub async fn spawn(
@@ -282,22 +318,39 @@ impl Supervisor {
             .custom_flags(libc::O_NOFOLLOW)
             .open(&log_path)
             .map_err(|source| SpawnError::Log { path: log_path.clone(), source })?;
-        let mut cmd = Command::new(&program.path);
-        cmd.args(&program.args)
-            .args(extra_args)
-            .arg0("agent")
-            .stdin(Stdio::piped())
+        // A host process runs every robot here; an agent runs on its host.
+        let single = (agents.len() == 1).then_some(agent);
+        let env = self.env_of(single);
+        let launcher = single.and_then(|a| self.hosts.of(a)).map(|h| h.launcher.clone()).unwrap_or_default();
+        let mut cmd = match launcher.split_first() {
+            None => {
+                let mut cmd = Command::new(&program.path);
+                cmd.args(&program.args).args(extra_args).arg0("agent");
+                cmd
+            }
+            // `LAUNCHER... env K=V... PROGRAM ARGS`: ssh forwards no
+            // environment, so it travels as arguments (RUST_LOG included).
+            Some((first, rest)) => {
+                let mut cmd = Command::new(first);
+                cmd.args(rest).arg("env");
+                let log = std::env::var("RUST_LOG").ok().map(|v| ("RUST_LOG".to_owned(), v));
+                cmd.args(env.iter().chain(log.iter()).map(|(k, v)| format!("{k}={v}")));
+                cmd.arg(&program.path).args(&program.args).args(extra_args);
+                cmd
+            }
+        };
+        cmd.stdin(Stdio::piped())
             .stdout(Stdio::null())
             .stderr(log)
             // Only this run's router, never one named in swarm's own
             // environment: an iceoryx2 run's agent must not go looking.
             .env_remove(transport::ZENOH_ENDPOINT_VAR)
-            .envs(self.env.iter().map(|(k, v)| (k, v)))
+            .envs(env.iter().map(|(k, v)| (k, v)))
             .kill_on_drop(true);
         die_with_orchestrator(&mut cmd);
         let mut child = cmd.spawn().map_err(|source| SpawnError::Start {
             agent,
-            program: program.path.display().to_string(),
+            program: launcher.iter().map(String::as_str).chain([program.path.to_string_lossy().as_ref()]).collect::<Vec<_>>().join(" "),
             source,
         })?;
         let pid = child.id().unwrap_or(0);
@@ -349,6 +402,16 @@ impl Supervisor {
             // ended was not killed by this request.
             if child.kill.take().is_some_and(|kill| kill.send(()).is_ok()) {
                 *self.kills_requested.entry(agent).or_default() += 1;
+            }
+        }
+    }
+
+    /// Ends robot `agent`'s process (its launcher) without counting it as
+    /// a requested kill: the robot is lost already (its host unreachable).
+    pub fn abandon(&mut self, agent: AgentId) {
+        for child in self.children.iter_mut().filter(|c| c.agents.contains(&agent)) {
+            if let Some(kill) = child.kill.take() {
+                let _ = kill.send(());
             }
         }
     }

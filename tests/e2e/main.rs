@@ -28,4 +28,5 @@ mod scheduled;
 mod signals;
 mod trials;
 mod trials_jobs;
+mod two_hosts;
 mod zenoh;

@@ -12,7 +12,7 @@ use std::time::Duration;
 use crate::common::*;
 
 /// The record's files that hold no wall-clock figure.
-const SAME_FILES: [&str; 5] = [
+pub(crate) const SAME_FILES: [&str; 5] = [
     "estimates.csv",
     "truth.csv",
     "topology.csv",
@@ -21,7 +21,7 @@ const SAME_FILES: [&str; 5] = [
 ];
 
 /// Every file under `dir`, relative to it, sorted.
-fn files_under(dir: &Path) -> Vec<PathBuf> {
+pub(crate) fn files_under(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut todo = vec![dir.to_path_buf()];
     while let Some(d) = todo.pop() {
@@ -43,7 +43,7 @@ fn files_under(dir: &Path) -> Vec<PathBuf> {
 /// a non-neighbour's round that comes after the last step's rounds are
 /// over is never counted, whatever the transport (three iceoryx2 runs of
 /// compare-ring6 counted 966, 966 and 968).
-fn summary_but_timing(dir: &Path, rounds: bool) -> serde_json::Value {
+pub(crate) fn summary_but_timing(dir: &Path, rounds: bool) -> serde_json::Value {
     let mut summary = json(&dir.join("summary.json"));
     let keys = summary.as_object_mut().unwrap();
     keys.remove("wall_time_s");

@@ -12,6 +12,7 @@
 
 mod actions;
 mod check;
+mod hosts;
 mod key;
 pub mod memory;
 mod motion;
@@ -27,6 +28,7 @@ use std::path::{Path, PathBuf};
 
 use crate::scenario::Scenario;
 pub use motion::DEFAULT_LINEAR_SIGMA;
+pub use hosts::MAX_HOSTS;
 pub use supervision::{DEFAULT_MAX_RESTARTS, MAX_RESTARTS};
 pub use validate::{check_rate, RateError, DEFAULT_STEP_TIMEOUT_MS, MAX_RATE};
 

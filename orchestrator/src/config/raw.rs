@@ -34,6 +34,33 @@ pub(crate) struct RawConfig {
     #[serde(default)]
     pub obstacles: Vec<RawObstacle>,
     pub supervision: Option<RawSupervision>,
+    /// `[zenoh]`: where the run's router listens (a swarm across hosts).
+    pub zenoh: Option<RawZenoh>,
+    /// `[[hosts]]`: which robots run where, and how to start them there.
+    #[serde(default)]
+    pub hosts: Vec<RawHost>,
+}
+
+/// `[zenoh]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawZenoh {
+    /// `tcp/ADDRESS:PORT` of the orchestrator's machine.
+    pub listen: String,
+}
+
+/// One `[[hosts]]` entry.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawHost {
+    pub name: String,
+    pub robots: Vec<i64>,
+    /// argv prefix, e.g. `["ssh", "robot-b"]`.
+    pub launcher: Option<Vec<String>>,
+    /// What this host's agents connect to.
+    pub endpoint: Option<String>,
+    /// The agent program's path there.
+    pub program: Option<String>,
 }
 
 /// `[supervision]`: what happens to a failed agent process.

@@ -26,7 +26,7 @@ pub(crate) fn supervision(
         .enumerate()
         .map(|(i, r)| program(&robots_key.index(i), r))
         .collect::<Checked<Vec<_>>>()?;
-    Ok(Supervision { restart, programs })
+    Ok(Supervision { restart, programs, hosts: Default::default() })
 }
 
 fn restart(key: &Key, raw: &RawSupervision) -> Checked<RestartPolicy> {
@@ -109,8 +109,8 @@ args = ["--fast"]
         let other = AgentProgram { path: "/opt/other-agent".into(), args: vec!["--fast".into()] };
         assert_eq!(s.supervision.programs, vec![None, Some(other.clone())]);
         let normal = AgentProgram { path: "/bin/agent".into(), args: vec![] };
-        assert_eq!(s.supervision.program(0, &normal), &normal);
-        assert_eq!(s.supervision.program(1, &normal), &other);
+        assert_eq!(s.supervision.program(0, &normal), normal);
+        assert_eq!(s.supervision.program(1, &normal), other);
         assert_eq!(s.record_json()["agents"][1]["program"]["path"], "/opt/other-agent");
     }
 

@@ -124,8 +124,9 @@ pub(crate) fn scenario(
     let actions = actions(&top.field("actions"), &raw.actions, &team, possible.as_ref())?;
     let pdf_steps =
         pdf_steps(&top.field("record"), raw.record.as_ref(), run.steps, over.steps.is_some())?;
-    let supervision =
+    let mut supervision =
         supervision(&top.field("supervision"), raw.supervision.as_ref(), &robots_key, &raw.robots)?;
+    supervision.hosts = super::hosts::hosts(&top.field("zenoh"), raw.zenoh.as_ref(), &top.field("hosts"), &raw.hosts, robots.len())?;
 
     Ok(Scenario {
         name,

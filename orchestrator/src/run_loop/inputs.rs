@@ -18,6 +18,7 @@ use crate::supervise::ClockInput;
 impl Clock<'_, '_> {
     /// Handles every input already waiting.
     pub(super) fn drain_inputs(&mut self) -> Result<(), ClockError> {
+        self.check_reach()?;
         loop {
             match self.inputs.try_recv() {
                 Ok(input) => self.on_input(input)?,
@@ -59,7 +60,13 @@ impl Clock<'_, '_> {
                 record_lifecycle(&mut self.record, &mut self.observers, self.step, false, ClockInput::Stop)?;
             }
             exited @ ClockInput::Exited { .. } => {
-                let ClockInput::Exited { agent, code, .. } = exited else { return Ok(()) };
+                let ClockInput::Exited { agent, code, pid, signal } = exited else { return Ok(()) };
+                if self.exited_after_unreachable(agent) {
+                    // Counted lost once already, when it became unreachable.
+                    let fields = json!({ "agent": agent, "pid": pid, "code": code, "signal": signal, "lost": true });
+                    self.record.event(self.step, "agent_exit", fields)?;
+                    return self.after_exit(agent, code);
+                }
                 self.roster.set(agent, Liveness::Gone);
                 self.roster.set_restarting(agent, false);
                 record_lifecycle(&mut self.record, &mut self.observers, self.step, false, exited)?;

@@ -10,6 +10,7 @@ mod control;
 mod inputs;
 pub mod observe;
 mod planning;
+mod reach;
 mod restart;
 mod roster;
 mod step;
@@ -114,8 +115,21 @@ pub struct Clock<'a, 'o> {
     /// Per planned robot, what its safety layer said of the move it made
     /// last (the `fallback` of its plan report), for a breach's event.
     verdicts: BTreeMap<AgentId, Option<String>>,
+    /// Agents' liveliness over Zenoh ([`reach`]).
+    reach: Reach,
     stop: bool,
     step: Step,
+}
+
+/// What the loop knows of its agents' Zenoh liveliness ([`reach`]).
+#[derive(Default)]
+struct Reach {
+    /// Per robot, the own pid its current process said it is ready as.
+    ready: BTreeMap<AgentId, u32>,
+    /// Processes whose token went (pid, when), with no exit yet.
+    vanished: BTreeMap<AgentId, (u32, Instant)>,
+    /// Robots recorded lost as unreachable whose exit is still to come.
+    abandoned: std::collections::BTreeSet<AgentId>,
 }
 
 /// What a finished loop hands back.
@@ -178,6 +192,7 @@ impl<'a, 'o> Clock<'a, 'o> {
             },
             possible: scenario.network.topology.possible_links(n),
             verdicts: BTreeMap::new(),
+            reach: Reach::default(),
             stop: false,
             step: 0,
         })
@@ -211,7 +226,11 @@ impl<'a, 'o> Clock<'a, 'o> {
     /// agents live, reports of the current step go into `into`.
     fn take_reports(&mut self, deadline: Instant, into: &mut BTreeMap<AgentId, Report>) -> Result<(), ClockError> {
         for (owner, bytes) in self.bus.reports(deadline) {
-            match self.decode_upward(owner, &bytes) {
+            let up = self.decode_upward(owner, &bytes);
+            if let Some(Upward::Ready { pid, .. }) = &up {
+                self.ready_as(owner, *pid);
+            }
+            match up {
                 Some(Upward::Ready { .. }) => match self.roster.get(owner) {
                     Some(Liveness::Starting) => self.mark_ready(owner)?,
                     // A restarted process can say it is ready before the
