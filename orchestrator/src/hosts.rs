@@ -9,8 +9,8 @@
 //! record; mixing shared memory within a host with Zenoh between hosts
 //! would need every message published on both and a bridge per host
 //! (there is no iceoryx2 0.10 bridge to Zenoh), for a saving that only
-//! matters once a host holds many robots (README: Zenoh costs 15-35% more
-//! CPU per agent-step than iceoryx2 on one machine).
+//! matters once a host holds many robots (Zenoh costs 15-50% more CPU per
+//! agent-step than iceoryx2 on one machine, measured at 6 to 64 agents).
 
 use std::path::PathBuf;
 
