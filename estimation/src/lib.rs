@@ -15,4 +15,5 @@ pub mod estimator;
 mod fastmath;
 pub mod filter;
 pub mod kinds;
+pub mod person;
 pub mod sensor;
