@@ -6,6 +6,7 @@
 
 pub mod barrier;
 pub mod problem;
+pub mod follow;
 pub mod fov;
 pub mod gmm;
 pub mod hessian;
