@@ -81,4 +81,6 @@ pub struct Report {
     pub inbox: Inbox,
     /// What the planner chose, for a robot with a mission.
     pub plan: Option<crate::planning::PlanReport>,
+    /// What the robot read of and believes about people.
+    pub people: Vec<crate::people::PersonReport>,
 }

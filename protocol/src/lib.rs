@@ -17,6 +17,7 @@ pub mod common;
 pub mod control;
 pub mod model;
 pub mod orchestrator_to_agent;
+pub mod people;
 pub mod planning;
 pub mod sensor;
 pub mod service;

@@ -104,6 +104,10 @@ pub struct Tick {
     /// last step it reported: they make no pairs now, so a FIFO filter
     /// stops waiting for theirs (a restarted robot leaves this list).
     pub gone: Vec<Gone>,
+    /// True positions of every person at the step's sensor samples
+    /// (`people[p][j]`, in time order, the last at the step itself);
+    /// only the sensor model reads them.
+    pub people: Vec<Vec<Vec2>>,
 }
 
 /// A robot with no process, and the last step it reported.

@@ -164,6 +164,8 @@ pub enum BarrierForm {
 pub enum PlannerSpec {
     Tracking(TrackingSpec),
     Search(SearchSpec),
+    /// Section 5.3.4: follow a person.
+    Follow(crate::people::FollowSpec),
 }
 
 impl PlannerSpec {
@@ -171,6 +173,7 @@ impl PlannerSpec {
         match self {
             PlannerSpec::Tracking(_) => "tracking",
             PlannerSpec::Search(_) => "search",
+            PlannerSpec::Follow(_) => "follow",
         }
     }
 
@@ -178,6 +181,7 @@ impl PlannerSpec {
         match self {
             PlannerSpec::Tracking(t) => t.horizon,
             PlannerSpec::Search(s) => s.horizon,
+            PlannerSpec::Follow(f) => f.horizon,
         }
     }
 }

@@ -150,6 +150,11 @@ pub fn check_tick(t: &Tick, ctx: &Context) -> Result<(), Invalid> {
     finite("truth", t.truth.iter().all(|v| v.is_finite()))?;
     at_most("obstacles", t.obstacles.len(), MAX_OBSTACLES)?;
     finite("obstacles", t.obstacles.iter().all(|v| v.is_finite()))?;
+    at_most("people", t.people.len(), MAX_PEOPLE)?;
+    for samples in &t.people {
+        at_most("person samples", samples.len(), MAX_PERSON_SAMPLES)?;
+        finite("people", samples.iter().all(|v| v.is_finite()))?;
+    }
     for &a in t.links_in.iter().chain(&t.links_out).chain(t.gone.iter().map(|g| &g.agent)) {
         if usize::from(a) >= ctx.n_agents {
             return Err(Invalid::AgentOutOfRange(a));
@@ -203,8 +208,24 @@ fn check_report(r: &Report, ctx: &Context, owner: u16) -> Result<(), Invalid> {
     if let Some(plan) = &r.plan {
         check_plan(plan)?;
     }
+    at_most("people", r.people.len(), MAX_PEOPLE)?;
+    for p in &r.people {
+        at_most("person readings", p.readings.len(), MAX_PERSON_SAMPLES)?;
+        at_most("person estimates", p.estimates.len(), crate::people::PersonEstimator::ALL.len())?;
+        let ok = p.readings.iter().all(|v| v.is_finite())
+            && p.estimates.iter().all(|e| {
+                e.state.iter().all(|v| v.is_finite()) && e.turn_probability.is_finite() && e.predicted.len() <= MAX_HORIZON
+                    && e.predicted.iter().all(|v| v.is_finite())
+            });
+        finite("person", ok)?;
+    }
     Ok(())
 }
+
+/// Most people a tick or report may carry.
+pub const MAX_PEOPLE: usize = 64;
+/// Most sensor samples of one person in one step.
+pub const MAX_PERSON_SAMPLES: usize = 1000;
 
 /// Most obstacles a tick may carry.
 pub const MAX_OBSTACLES: usize = 1024;
@@ -331,7 +352,7 @@ mod tests {
             pdf,
         };
         let up = |e: Estimate| {
-            Upward::Report(Report { header: header(0, 1), pose: Pose::default(), readings: vec![], estimates: vec![e], inbox: Inbox::default(), plan: None })
+            Upward::Report(Report { header: header(0, 1), pose: Pose::default(), readings: vec![], estimates: vec![e], inbox: Inbox::default(), plan: None, people: vec![] })
         };
         assert_eq!(check_upward(&up(estimate(Some(vec![0.25; 4]), 1.0)), &ctx(), 0), Ok(()));
         assert_eq!(

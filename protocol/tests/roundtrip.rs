@@ -144,14 +144,14 @@ proptest! {
                            obstacles in prop::collection::vec(vec2(), 0..4),
                            gone in prop::collection::vec((any::<u16>(), any::<u32>()), 0..4)) {
         let gone = gone.into_iter().map(|(agent, last_step)| Gone { agent, last_step }).collect();
-        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles, gone });
+        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles, gone, people: vec![vec![Vec2::new(1.0, 2.0)]] });
         prop_assert_eq!(decode::<Command>(&encode(&c)), Ok(c));
     }
 
     #[test]
     fn reports_round_trip(h in header(), p in pose(), es in prop::collection::vec(estimate(), 0..3),
                           plan in prop::option::of(plan())) {
-        let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default(), plan });
+        let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default(), plan, people: vec![] });
         prop_assert_eq!(decode::<Upward>(&encode(&u)), Ok(u));
     }
 
