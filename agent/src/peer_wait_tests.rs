@@ -69,6 +69,7 @@ fn tick(step: Step, links_in: Vec<AgentId>, gone: Vec<AgentId>) -> Tick {
                 last_step: 1,
             })
             .collect(),
+        people: vec![],
     }
 }
 

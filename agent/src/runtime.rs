@@ -172,14 +172,18 @@ impl Agent {
         }
 
         // Plan: on this step's fused beliefs.
-        let plan = self.mission.as_mut().map(|m| {
-            let _span = info_span!("plan").entered();
-            m.step(tick, &readings, &self.estimators, &self.grid)
-        });
+        let (plan, people) = match self.mission.as_mut() {
+            Some(m) => {
+                let _span = info_span!("plan").entered();
+                let (plan, people) = m.step(tick, &readings, &self.estimators, &self.grid);
+                (Some(plan), people)
+            }
+            None => (None, Vec::new()),
+        };
 
         // Send: the buffers for the neighbours, the report for the orchestrator.
         let message = encode(&AgentMessage { header: self.header(k), payloads });
-        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan };
+        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan, people };
         Ok(StepOutput { message, report })
     }
 

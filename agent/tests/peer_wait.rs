@@ -78,6 +78,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         want_pdf: false,
         obstacles: vec![],
         gone: vec![],
+        people: vec![],
     }))
 }
 

@@ -25,6 +25,7 @@ pub mod load;
 pub mod measurements;
 pub mod npy;
 pub mod obstacles;
+pub mod people;
 pub mod plan_paths;
 pub mod planning;
 pub mod plans;

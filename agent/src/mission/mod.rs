@@ -4,6 +4,7 @@
 //! robot keeps only what the orchestrator cannot know (its speed, its
 //! planner's warm start, the obstacles' previous positions).
 
+mod follow;
 mod obstacles;
 mod search;
 mod tracking;
@@ -12,6 +13,7 @@ use std::time::Duration;
 
 use protocol::agent_to_agent::TargetReading;
 use protocol::orchestrator_to_agent::{AgentSpec, Tick};
+use protocol::people::PersonReport;
 use protocol::planning::{Mission as MissionSpec, PlanReport, PlannerSpec, RobotModel, SqpOptions as SqpSpec};
 use protocol::sensor::SensorModel;
 use protocol::{Pose, Vec2};
@@ -39,6 +41,7 @@ pub struct Mission {
 enum Planner {
     Tracking(tracking::Tracking),
     Search(search::Search),
+    Follow(Box<follow::Follow>),
 }
 
 impl Mission {
@@ -57,6 +60,10 @@ impl Mission {
                 }
                 Planner::Search(search::Search::new(robot, s, &m.sqp, det_cov, peak, &m.obstacles))
             }
+            // The person sensor is the mission's own; the target sensor stays.
+            (PlannerSpec::Follow(f), _) => {
+                Planner::Follow(Box::new(follow::Follow::new(robot, f, &m.sqp, &m.obstacles, spec.seed, spec.agent)))
+            }
             (p, model) => {
                 let needs = if matches!(p, PlannerSpec::Tracking(_)) { "linear_fov" } else { "binary" };
                 return Err(MissionError::Sensor { planner: p.name(), needs, has: model.kind() });
@@ -66,19 +73,32 @@ impl Mission {
     }
 
     /// Plans step `tick.header.step` from the true pose of the tick and
-    /// drives one step: the report says where to.
-    pub fn step(&mut self, tick: &Tick, readings: &[TargetReading], estimators: &[Box<dyn Estimator>], grid: &Grid) -> PlanReport {
+    /// drives one step: the report says where to, and what the robot
+    /// believes of people.
+    pub fn step(
+        &mut self,
+        tick: &Tick,
+        readings: &[TargetReading],
+        estimators: &[Box<dyn Estimator>],
+        grid: &Grid,
+    ) -> (PlanReport, Vec<PersonReport>) {
         let state = RobotState { x: tick.pose.x, y: tick.pose.y, theta: tick.pose.theta, v: self.speed };
+        let mut people = Vec::new();
         let decided = match &mut self.planner {
             Planner::Tracking(t) => t.step(&state, readings),
             Planner::Search(s) => s.step(&state, tick, estimators, grid),
+            Planner::Follow(f) => {
+                let (decided, person) = f.step(&state, tick);
+                people.push(person);
+                decided
+            }
         };
         let next = self.robot.step(&state, decided.plan.input);
         self.speed = next.v;
         if !decided.plan.outcome.is_solved() {
             self.fallbacks += 1;
         }
-        report(&decided.plan, next, self.fallbacks, decided.extra)
+        (report(&decided.plan, next, self.fallbacks, decided.extra), people)
     }
 }
 

@@ -114,6 +114,16 @@ impl Imm {
 
     /// One filter period: mix, predict, update with `z`, new mode probabilities.
     pub fn step(&mut self, z: [f64; 2]) {
+        self.step_with(Some(z));
+    }
+
+    /// One filter period without a reading: mix and predict; the mode
+    /// probabilities become the predicted ones (`c_j`).
+    pub fn predict_only(&mut self) {
+        self.step_with(None);
+    }
+
+    fn step_with(&mut self, z: Option<[f64; 2]>) {
         let m = self.modes.len();
         // Mixing (interaction): c_j = sum_i p_ij mu_i, mu_{i|j} = p_ij mu_i / c_j.
         let c: Vec<f64> = (0..m).map(|j| (0..m).map(|i| self.trans[(i, j)] * self.mu[i]).sum()).collect();
@@ -128,7 +138,6 @@ impl Imm {
             }
         }
         let (t, aug) = (self.params.t, self.params.augmented);
-        let zv = DVector::from_row_slice(&z);
         let r = self.params.r();
         let mut ll = vec![0.0; m];
         for (j, mode) in self.modes.iter_mut().enumerate() {
@@ -138,7 +147,9 @@ impl Imm {
             } else {
                 mode.ukf.predict(|x| models::step(kind, x, t), &mode.q);
             }
-            ll[j] = mode.ukf.update(&zv, models::measure, &r).log_likelihood;
+            if let Some(z) = z {
+                ll[j] = mode.ukf.update(&DVector::from_row_slice(&z), models::measure, &r).log_likelihood;
+            }
         }
         if m > 1 {
             let top = ll.iter().cloned().fold(f64::NEG_INFINITY, f64::max);

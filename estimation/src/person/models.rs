@@ -15,6 +15,12 @@ pub const D1: usize = 5;
 pub const D2: usize = 6;
 pub const D3: usize = 7;
 
+/// The fastest turn the models allow, rad/s. At 20 Hz a turn rate and
+/// the same plus `2 pi / T` (126 rad/s) move a point alike, so an
+/// unbounded rate can alias away and never come back; half a turn per
+/// second is more than a walking person turns.
+pub const MAX_TURN: f64 = std::f64::consts::PI;
+
 /// Which of the two kinematic models.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -44,7 +50,8 @@ pub fn step(kind: Kind, x: &DVector<f64>, t: f64) -> DVector<f64> {
     let (vx, vy) = (x[VX], x[VY]);
     match kind {
         Kind::Turn => {
-            let w = x[OMEGA];
+            let w = x[OMEGA].clamp(-MAX_TURN, MAX_TURN);
+            y[OMEGA] = w;
             let (s, c) = turn_terms(w, t);
             let (sn, cs) = ((w * t).sin(), (w * t).cos());
             y[PX] = x[PX] + s * vx - c * vy;
@@ -65,8 +72,8 @@ pub fn step(kind: Kind, x: &DVector<f64>, t: f64) -> DVector<f64> {
 /// The augmented model: `step` on the first five states plus the mismatch
 /// `d` as accelerations and a turn-rate change (section 5.3.2's augmented
 /// coordinated turn and uniform motion); the mismatch itself is a random
-/// walk. The augmented uniform model keeps `omega + T d3` rather than zero,
-/// as the dissertation writes it.
+/// walk. The augmented uniform model keeps its turn rate and turn-rate
+/// mismatch at zero (see below).
 pub fn step_augmented(kind: Kind, x: &DVector<f64>, t: f64) -> DVector<f64> {
     let mut y = step(kind, x, t);
     let (d1, d2, d3) = (x[D1], x[D2], x[D3]);
@@ -74,9 +81,17 @@ pub fn step_augmented(kind: Kind, x: &DVector<f64>, t: f64) -> DVector<f64> {
     y[VX] += t * d1;
     y[PY] += 0.5 * t * t * d2;
     y[VY] += t * d2;
-    y[OMEGA] = match kind {
-        Kind::Turn | Kind::Uniform => x[OMEGA] + t * d3,
-    };
+    match kind {
+        Kind::Turn => y[OMEGA] = x[OMEGA] + t * d3,
+        // Uniform motion has no turn rate (Eq. 5.2b) and so no turn-rate
+        // mismatch: the dissertation's `omega + T d3` here would leave both
+        // unobserved random walks that the mixing hands to the turn model,
+        // where they diverge (measured: omega past -100 rad/s at 1.5 m^2).
+        Kind::Uniform => {
+            y[OMEGA] = 0.0;
+            y[D3] = 0.0;
+        }
+    }
     y
 }
 
@@ -93,9 +108,11 @@ pub struct Noise {
     pub accel: f64,
     /// Variance of the turn-rate noise per step, (rad/s)^2.
     pub turn: f64,
-    /// Variance of each mismatch state's random-walk increment per second
-    /// (augmented models only).
+    /// Variance of the acceleration mismatch states' random-walk
+    /// increment per second (augmented models only).
     pub mismatch: f64,
+    /// The same for the turn-rate mismatch, (rad/s^2)^2 per second.
+    pub mismatch_turn: f64,
 }
 
 /// `G Q G'` in the model's state space (5 or 8 states).
@@ -106,7 +123,7 @@ pub fn process_noise(n: usize, noise: &Noise, t: f64) -> DMatrix<f64> {
     let mut out = DMatrix::zeros(n, n);
     out.view_mut((0, 0), (5, 5)).copy_from(&q5);
     for i in 5..n {
-        out[(i, i)] = noise.mismatch * t;
+        out[(i, i)] = if i == D3 { noise.mismatch_turn } else { noise.mismatch } * t;
     }
     out
 }
@@ -158,6 +175,8 @@ mod tests {
         let x = DVector::from_row_slice(&[0.0, 1.0, 0.0, 0.0, 0.0, 0.2, -0.1, 0.05]);
         let y = step_augmented(Kind::Uniform, &x, 0.5);
         assert!((y[PX] - (0.5 + 0.125 * 0.2)).abs() < 1e-12 && (y[VX] - 1.1).abs() < 1e-12);
-        assert!((y[VY] + 0.05).abs() < 1e-12 && (y[OMEGA] - 0.025).abs() < 1e-12 && y[D1] == 0.2);
+        assert!((y[VY] + 0.05).abs() < 1e-12 && y[OMEGA] == 0.0 && y[D3] == 0.0 && y[D1] == 0.2);
+        let y = step_augmented(Kind::Turn, &x, 0.5);
+        assert!((y[OMEGA] - 0.025).abs() < 1e-12 && y[D3] == 0.05);
     }
 }

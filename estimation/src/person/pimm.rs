@@ -30,6 +30,8 @@ pub struct PersonParams {
     pub mismatch: f64,
     /// The mismatch estimator's acceleration noise (faster tracking).
     pub mismatch_accel: f64,
+    /// The mismatch estimator's noise on the turn-rate mismatch (per second).
+    pub mismatch_turn: f64,
     /// Measurement noise variance per axis, m^2.
     pub meas: f64,
     pub stay: f64,
@@ -38,14 +40,24 @@ pub struct PersonParams {
 
 impl Default for PersonParams {
     fn default() -> Self {
-        Self { t: 0.05, accel: 1.5e-2, turn: 1.5e-2, mismatch: 2.0, mismatch_accel: 1.5e-2, meas: 1.5, stay: 0.98, ut: UtParams::default() }
+        Self {
+            t: 0.05,
+            accel: 1.5e-2,
+            turn: 1.5e-2,
+            mismatch: 0.02,
+            mismatch_accel: 1.5e-2,
+            mismatch_turn: 1e-4,
+            meas: 1.5,
+            stay: 0.98,
+            ut: UtParams::default(),
+        }
     }
 }
 
 impl PersonParams {
     fn imm(&self, kinds: &[Kind], augmented: bool) -> ImmParams {
         let accel = if augmented { self.mismatch_accel } else { self.accel };
-        let noise = Noise { accel, turn: self.turn, mismatch: self.mismatch };
+        let noise = Noise { accel, turn: self.turn, mismatch: self.mismatch, mismatch_turn: self.mismatch_turn };
         ImmParams {
             t: self.t,
             kinds: kinds.to_vec(),
@@ -87,6 +99,12 @@ impl Pimm {
     pub fn step(&mut self, z: [f64; 2]) {
         self.state.step(z);
         self.mismatch.step(z);
+    }
+
+    /// A filter period without a reading.
+    pub fn predict_only(&mut self) {
+        self.state.predict_only();
+        self.mismatch.predict_only();
     }
 
     /// The combined mismatch estimate `(d1, d2, d3)`.
@@ -185,6 +203,23 @@ impl Bank {
         self.uniform.step(z);
         self.turn.step(z);
         self.pimm.step(z);
+    }
+
+    /// A filter period without a reading (the person out of range).
+    pub fn predict_only(&mut self) {
+        self.uniform.predict_only();
+        self.turn.predict_only();
+        self.pimm.predict_only();
+    }
+
+    /// Probability of the turn mode in one estimator (1 or 0 for the
+    /// single models).
+    pub fn turn_probability(&self, w: Which) -> f64 {
+        match w {
+            Which::UkfUniform => 0.0,
+            Which::UkfTurn => 1.0,
+            Which::ImmUkf | Which::PimmUkf => self.pimm.state.probability(Kind::Turn),
+        }
     }
 
     /// The estimate of one estimator now (PIMM-UKF's is its state

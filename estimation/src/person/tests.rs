@@ -150,3 +150,24 @@ fn filters_beat_the_raw_readings_at_the_dissertations_noise() {
         assert!(imm < 0.6 * raw, "seed {seed}: IMM-UKF {imm} vs readings {raw}");
     }
 }
+
+/// At the dissertation's noise (1.5 m^2) the mismatch estimator stays
+/// bounded over 80 s of turns (it once aliased to -125 rad/s, 2 pi / T
+/// away, and diverged: see `models::MAX_TURN`).
+#[test]
+fn mismatch_estimator_stays_bounded_at_the_dissertations_noise() {
+    let params = PersonParams::default();
+    let t = params.t;
+    let turn = |s: f64| if (20.0..30.0).contains(&s) { 0.4 } else if (50.0..55.0).contains(&s) { -0.8 } else { 0.0 };
+    let truth = path(1600, t, 1.3, turn, |_| 0.0);
+    for seed in 0..10u64 {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let mut bank = Bank::new(&params, noisy(&truth[0], params.meas.sqrt(), &mut rng));
+        for p in truth.iter().skip(1) {
+            bank.step(noisy(p, params.meas.sqrt(), &mut rng));
+            let d = bank.pimm.mismatch_estimate();
+            let (x, _) = bank.pimm.mismatch.estimate();
+            assert!(d[0].hypot(d[1]) < 1.0 && x[4].abs() <= super::models::MAX_TURN, "seed {seed}: mismatch {d:?}, turn rate {}", x[4]);
+        }
+    }
+}
