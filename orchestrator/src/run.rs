@@ -16,7 +16,9 @@ use crate::run_loop::observe::{Observer, PlanRows, Progress, RecordRows};
 use crate::run_loop::{self, Clock, ClockError, Parts};
 use crate::score::Scoreboard;
 use crate::control::server::Server;
+use record::people::PeopleRecord;
 use record::planning::PlanRecord;
+use crate::run_loop::people::PeopleRows;
 use record::{Record, RecordError};
 use crate::scenario::Scenario;
 use crate::supervise::{AgentProgram, ClockInput, SpawnError, Supervisor, SupervisorRequest, TransportKind};
@@ -184,6 +186,8 @@ pub fn check_transport(scenario: &Scenario, transport: TransportKind) -> Result<
 /// Runs `scenario` to the end (or until Ctrl-C, SIGINT, SIGTERM or SIGHUP)
 /// and records it in `opts.out`.
 pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, RunError> {
+    // A person's world is generated from the run seed before anything sees the scenario.
+    let scenario = crate::world::people::materialise(scenario);
     let transport = opts.transport;
     check_transport(&scenario, transport)?;
     let mut signals = StopSignals::listen();
@@ -239,6 +243,13 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             let mut bar = Progress(progress.clone());
             let mut observers: Vec<&mut dyn Observer> = vec![&mut rows];
             if let Some(p) = plan_rows.as_mut() {
+                observers.push(p);
+            }
+            let mut people_rows = match scenario.people.is_some() {
+                true => PeopleRows::new(PeopleRecord::create(record.dir())?, &scenario),
+                false => None,
+            };
+            if let Some(p) = people_rows.as_mut() {
                 observers.push(p);
             }
             observers.push(&mut score);

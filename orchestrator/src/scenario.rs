@@ -140,6 +140,7 @@ pub struct Scenario {
     pub obstacles: Vec<Obstacle>,
     /// Restart policy and per-robot agent programs.
     pub supervision: crate::supervise::Supervision,
+    pub people: Option<crate::world::people::PeopleSpec>,
 }
 
 impl Scenario {
@@ -380,6 +381,7 @@ pub fn planning_json(p: &Planning) -> Value {
                 protocol::planning::Components::Auto { max } => json!({ "auto": { "max": max } }),
             };
         }
+        PlannerSpec::Follow(f) => crate::world::people::follow_json(&f, &mut v),
     }
     v
 }

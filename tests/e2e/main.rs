@@ -19,6 +19,7 @@ mod lifo_product;
 mod planning;
 mod likelihood;
 mod memory;
+mod people;
 mod record;
 mod record_folder;
 mod restart;

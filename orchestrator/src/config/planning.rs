@@ -7,6 +7,7 @@ use protocol::planning::{
     BarrierForm, Components, KalmanSpec, ObstacleShape, PlannerSpec, Prior, PriorComponent, RobotLimits, RobotModel,
     SearchSpec, SqpOptions, TerminalRule, TrackingSpec,
 };
+use protocol::people::{FollowSpec, PersonFilterSpec, PersonSensor};
 use protocol::{GridSpec, Step};
 
 use super::check::{self, Checked};
@@ -15,7 +16,7 @@ use super::motion::{self, Role};
 use super::raw::{RawComponents, RawKalman, RawObstacle, RawPlanning, RawPrior, RawSqp};
 use crate::scenario::{Obstacle, Planning};
 
-const PLANNERS: [&str; 2] = ["tracking", "search"];
+const PLANNERS: [&str; 3] = ["tracking", "search", "follow"];
 const MODELS: [&str; 2] = ["unicycle", "simple_unicycle"];
 /// Longest horizon: Planner B's closed form sums over 2^H subsets.
 pub const MAX_HORIZON: i64 = 12;
@@ -45,6 +46,20 @@ pub(crate) fn planning(
             "barrier",
             "safety_layer",
         ],
+        "follow" => &[
+            "q1",
+            "q2",
+            "q3",
+            "comfort",
+            "safe_distance",
+            "safe_margin",
+            "obstacle_clearance",
+            "prediction",
+            "person",
+            "person_sigma",
+            "person_range",
+            "person_filter",
+        ],
         _ => return Err(check::unknown(&key.field("planner"), what, kind, &PLANNERS)),
     };
     let takes: Vec<&str> = common.iter().chain(own).copied().collect();
@@ -68,12 +83,23 @@ pub(crate) fn planning(
             ("terminal_rule", raw.terminal_rule.is_some()),
             ("barrier", raw.barrier.is_some()),
             ("safety_layer", raw.safety_layer.is_some()),
+            ("q1", raw.q1.is_some()),
+            ("q2", raw.q2.is_some()),
+            ("q3", raw.q3.is_some()),
+            ("comfort", raw.comfort.is_some()),
+            ("safe_margin", raw.safe_margin.is_some()),
+            ("obstacle_clearance", raw.obstacle_clearance.is_some()),
+            ("prediction", raw.prediction.is_some()),
+            ("person", raw.person.is_some()),
+            ("person_sigma", raw.person_sigma.is_some()),
+            ("person_range", raw.person_range.is_some()),
+            ("person_filter", raw.person_filter.is_some()),
         ],
         &takes,
     )?;
     let k = |name: &str| key.field(name);
     let model = match raw.model.as_deref() {
-        None if kind == "tracking" => RobotModel::Unicycle,
+        None if kind == "tracking" || kind == "follow" => RobotModel::Unicycle,
         None => RobotModel::SimpleUnicycle,
         Some("unicycle") => RobotModel::Unicycle,
         Some("simple_unicycle") => RobotModel::SimpleUnicycle,
@@ -81,11 +107,18 @@ pub(crate) fn planning(
     };
     let dt = raw.dt.map_or(Ok(0.5), |v| check::positive(&k("dt"), v))?;
     let limits = limits(key, raw)?;
-    let horizon = raw.horizon.map_or(Ok(if kind == "tracking" { 10 } else { 4 }), |h| check::int_in(&k("horizon"), h, 1, MAX_HORIZON))?;
+    let default_horizon = match kind {
+        "tracking" => 10,
+        "follow" => 5,
+        _ => 4,
+    };
+    let horizon = raw.horizon.map_or(Ok(default_horizon), |h| check::int_in(&k("horizon"), h, 1, MAX_HORIZON))?;
     let horizon = u32::try_from(horizon).unwrap_or(1);
     let weight = |name: &str, v: Option<f64>, default: f64| v.map_or(Ok(default), |w| check::non_negative(&k(name), w));
     let sqp = sqp(&k("sqp"), raw.sqp.as_ref())?;
-    let planner = if kind == "tracking" {
+    let planner = if kind == "follow" {
+        PlannerSpec::Follow(follow(key, raw, horizon, dt)?)
+    } else if kind == "tracking" {
         let kalman_key = k("kalman");
         let kalman = check::need(key, "kalman", what, kind, raw.kalman.as_ref())?;
         let target = targets.first().copied().unwrap_or(TargetModel::STATIC);
@@ -149,6 +182,45 @@ pub(crate) fn planning(
         })
     };
     Ok(Planning { model, limits, dt, planner, sqp })
+}
+
+/// `planner = "follow"`: section 5.4.1's values by default.
+fn follow(key: &Key, raw: &RawPlanning, horizon: u32, dt: f64) -> Checked<FollowSpec> {
+    let k = |name: &str| key.field(name);
+    let pos = |name: &str, v: Option<f64>, d: f64| v.map_or(Ok(d), |x| check::positive(&k(name), x));
+    let nonneg = |name: &str, v: Option<f64>, d: f64| v.map_or(Ok(d), |x| check::non_negative(&k(name), x));
+    let sigma = pos("person_sigma", raw.person_sigma, 1.5f64.sqrt())?;
+    let fk = k("person_filter");
+    let f = raw.person_filter.as_ref();
+    let fpos = |name: &str, v: Option<f64>, d: f64| v.map_or(Ok(d), |x| check::positive(&fk.field(name), x));
+    let filter = PersonFilterSpec {
+        accel: fpos("accel", f.and_then(|f| f.accel), 1.5e-2)?,
+        turn: fpos("turn", f.and_then(|f| f.turn), 1.5e-2)?,
+        mismatch: fpos("mismatch", f.and_then(|f| f.mismatch), 0.001)?,
+        meas: fpos("meas", f.and_then(|f| f.meas), sigma * sigma)?,
+        stay: f.and_then(|f| f.stay).map_or(Ok(0.98), |p| check::probability(&fk.field("stay"), p))?,
+        alpha: 1e-3,
+        beta: 2.0,
+        kappa: 0.0,
+    };
+    let person = raw.person.map_or(Ok(0), |p| check::int_in(&k("person"), p, 0, 0))?;
+    // The samples per step are `[people] samples`, set with it.
+    let samples = 10;
+    let _ = dt;
+    Ok(FollowSpec {
+        horizon,
+        q1: nonneg("q1", raw.q1, 0.05)?,
+        q2: nonneg("q2", raw.q2, 1.0)?,
+        q3: nonneg("q3", raw.q3, 0.1)?,
+        comfort: pos("comfort", raw.comfort, 2.8)?,
+        safe: nonneg("safe_distance", raw.safe_distance, 1.0)?,
+        safe_margin: nonneg("safe_margin", raw.safe_margin, 0.5)?,
+        obstacle_clearance: nonneg("obstacle_clearance", raw.obstacle_clearance, 0.3)?,
+        prediction: raw.prediction.unwrap_or(true),
+        person: u16::try_from(person).unwrap_or(0),
+        sensor: PersonSensor { sigma, max_range: raw.person_range.map(|r| check::positive(&k("person_range"), r)).transpose()?, samples },
+        filter,
+    })
 }
 
 fn limits(key: &Key, raw: &RawPlanning) -> Checked<RobotLimits> {

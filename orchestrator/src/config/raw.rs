@@ -34,6 +34,33 @@ pub(crate) struct RawConfig {
     #[serde(default)]
     pub obstacles: Vec<RawObstacle>,
     pub supervision: Option<RawSupervision>,
+    /// `[people]`: a person walking a generated cluttered field (chapter 5).
+    pub people: Option<RawPeople>,
+}
+
+/// `[people]`: what section 5.4.1 generates from the run seed.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPeople {
+    /// Generated obstacles (circles and rectangles), default 7.
+    pub obstacles: Option<i64>,
+    /// Destinations walked to in turn, default 5.
+    pub destinations: Option<i64>,
+    /// `[low, high]` walking speed, m/s, default [1, 1.5].
+    pub speed: Option<RawPoint>,
+    /// Sensor samples per step, default 10 (20 Hz at dt = 0.5).
+    pub samples: Option<i64>,
+}
+
+/// `[planning] person_filter`: the person filters' noise.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPersonFilter {
+    pub accel: Option<f64>,
+    pub turn: Option<f64>,
+    pub mismatch: Option<f64>,
+    pub meas: Option<f64>,
+    pub stay: Option<f64>,
 }
 
 /// `[supervision]`: what happens to a failed agent process.
@@ -308,6 +335,26 @@ pub(crate) struct RawPlanning {
     pub barrier: Option<String>,
     /// search: whether plans pass the safety layer
     pub safety_layer: Option<bool>,
+    /// follow: weights of Eq. 5.5a
+    pub q1: Option<f64>,
+    pub q2: Option<f64>,
+    pub q3: Option<f64>,
+    /// follow: comfort distance d_c, m
+    pub comfort: Option<f64>,
+    /// follow: added to safe_distance in the plan, m
+    pub safe_margin: Option<f64>,
+    /// follow: clearance to obstacles, m
+    pub obstacle_clearance: Option<f64>,
+    /// follow: plan on the PIMM-UKF prediction (false: the current estimate)
+    pub prediction: Option<bool>,
+    /// follow: which person
+    pub person: Option<i64>,
+    /// follow: the person sensor's noise, m (per axis)
+    pub person_sigma: Option<f64>,
+    /// follow: the person sensor's range, m (default unlimited)
+    pub person_range: Option<f64>,
+    /// follow
+    pub person_filter: Option<RawPersonFilter>,
     pub sqp: Option<RawSqp>,
 }
 

@@ -96,13 +96,22 @@ pub(crate) fn scenario(
         targets.push(TargetSpec { motion: path, noise, model });
     }
 
-    let planning = match &raw.planning {
+    let mut planning = match &raw.planning {
         None => None,
         Some(p) => {
             let models: Vec<_> = targets.iter().map(|t| t.model).collect();
             Some(planning::planning(&top.field("planning"), p, &estimators, &models)?)
         }
     };
+    let people = people(&top.field("people"), raw.people.as_ref(), planning.as_ref().map_or(0.5, |p| p.dt))?;
+    if let Some(p) = planning.as_mut() {
+        if let protocol::planning::PlannerSpec::Follow(f) = &mut p.planner {
+            let Some(spec) = &people else {
+                return Err(top.field("planning").field("planner").problem("\"follow\" needs a [people] table"));
+            };
+            f.sensor.samples = spec.samples;
+        }
+    }
     check_planned(&robots_key, &top.field("planning"), &robots, planning.as_ref())?;
     let obstacles_key = top.field("obstacles");
     check_count(&obstacles_key, raw.obstacles.len(), protocol::validate::MAX_OBSTACLES, "obstacles")?;
@@ -147,7 +156,30 @@ pub(crate) fn scenario(
         planning,
         obstacles,
         supervision,
+        people,
     })
+}
+
+/// `[people]`: section 5.4.1's generation (defaults: 7 obstacles, 5
+/// destinations, 1-1.5 m/s, 10 samples per step).
+fn people(key: &Key, raw: Option<&super::raw::RawPeople>, dt: f64) -> Checked<Option<crate::world::people::PeopleSpec>> {
+    let Some(raw) = raw else { return Ok(None) };
+    let count = |name: &str, v: Option<i64>, d: i64, lo: i64, hi: i64| -> Checked<u32> {
+        v.map_or(Ok(d), |n| super::check::int_in(&key.field(name), n, lo, hi)).map(|n| u32::try_from(n).unwrap_or(0))
+    };
+    let [lo, hi] = raw.speed.unwrap_or([1.0, 1.5]);
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= 5.0) {
+        return Err(key.field("speed").problem(format!("must be [low, high] with 0 < low <= high <= 5, got [{lo}, {hi}]")));
+    }
+    Ok(Some(crate::world::people::PeopleSpec {
+        obstacles: count("obstacles", raw.obstacles, 7, 0, 50)?,
+        destinations: count("destinations", raw.destinations, 5, 1, 50)?,
+        speed: [lo, hi],
+        samples: count("samples", raw.samples, 10, 1, 100)?,
+        dt,
+        track: Vec::new(),
+        goals: Vec::new(),
+    }))
 }
 
 /// Planned robots need `[planning]` and the sensor their planner is made
@@ -173,6 +205,8 @@ fn check_planned(robots_key: &Key, planning_key: &Key, robots: &[RobotSpec], pla
                 }
             }
             (PlannerSpec::Search(_), SensorModel::Binary { .. }) => {}
+            // The person sensor is the planner's own.
+            (PlannerSpec::Follow(_), _) => {}
             (PlannerSpec::Tracking(_), _) => return Err(key.problem("the tracking planner needs a \"linear_fov\" sensor")),
             (PlannerSpec::Search(_), _) => return Err(key.problem("the search planner needs a \"binary\" sensor")),
         }

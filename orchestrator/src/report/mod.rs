@@ -17,6 +17,7 @@ pub mod plan_facts;
 pub mod plan_figures;
 pub mod plan_summary;
 pub mod plots;
+pub mod people;
 pub mod summary_md;
 
 use std::collections::BTreeMap;

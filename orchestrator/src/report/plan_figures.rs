@@ -40,7 +40,8 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
     let name = &first.run.name;
     let steps = snapshot_steps(plans, options.plan_steps.as_deref())?;
     let trial = if records.len() > 1 { " (first trial)" } else { "" };
-    let fig = trajectories(first, plans, &steps, format!("Trajectories: {name}{trial}"));
+    let mut fig = trajectories(first, plans, &steps, format!("Trajectories: {name}{trial}"));
+    fig.targets.extend(super::people::person_tracks(&first.dir, &steps));
     let at = steps.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
     w.svg(
         "trajectories.svg",
@@ -78,6 +79,9 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
             "each planned robot's distance to the nearest obstacle boundary, against the safe distance",
             chart.draw(),
         )?;
+    }
+    if let Some(chart) = super::people::distance_chart(&first.dir, format!("Distance to the person: {name}{trial}")) {
+        w.svg("follow_distance.svg", "the follower's distance to the person against the comfort and safe distances (Fig. 5.10)", chart.draw())?;
     }
     Ok(())
 }

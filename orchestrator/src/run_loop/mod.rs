@@ -9,6 +9,7 @@
 mod control;
 mod inputs;
 pub mod observe;
+pub mod people;
 mod planning;
 mod restart;
 mod roster;
@@ -114,6 +115,8 @@ pub struct Clock<'a, 'o> {
     /// Per planned robot, what its safety layer said of the move it made
     /// last (the `fallback` of its plan report), for a breach's event.
     verdicts: BTreeMap<AgentId, Option<String>>,
+    /// Each planned robot's speed during the coming step (its last plan's).
+    speeds: BTreeMap<AgentId, f64>,
     stop: bool,
     step: Step,
 }
@@ -178,6 +181,7 @@ impl<'a, 'o> Clock<'a, 'o> {
             },
             possible: scenario.network.topology.possible_links(n),
             verdicts: BTreeMap::new(),
+            speeds: BTreeMap::new(),
             stop: false,
             step: 0,
         })

@@ -44,6 +44,8 @@ pub struct Planned<'a> {
     pub clearance: Option<f64>,
     /// Error of the estimate the planner used.
     pub error: Option<f64>,
+    /// The speed the robot has during this step (its previous plan's).
+    pub speed_now: f64,
 }
 
 /// An agent whose process ended while it counted as lost.

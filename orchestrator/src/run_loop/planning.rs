@@ -37,7 +37,8 @@ impl Clock<'_, '_> {
                     .reduce(f64::min);
                 let detected = report.readings.first().is_some_and(|r| r.reading != Reading::Miss);
                 let error = planner_error(&planning.planner, report, plan, state);
-                Some(Planned { agent, plan, detected, clearance, error })
+                let speed_now = self.speeds.get(&agent).copied().unwrap_or(0.0);
+                Some(Planned { agent, plan, detected, clearance, error, speed_now })
             })
             .collect()
     }
@@ -51,6 +52,7 @@ impl Clock<'_, '_> {
         let safe = match planning.planner {
             PlannerSpec::Search(s) => s.safe_distance,
             PlannerSpec::Tracking(_) => 0.0,
+            PlannerSpec::Follow(f) => f.obstacle_clearance.min(0.0),
         };
         for p in planned {
             let i = usize::from(p.agent);
@@ -69,6 +71,7 @@ impl Clock<'_, '_> {
                 }))?;
             }
             self.verdicts.insert(p.agent, p.plan.fallback.clone());
+            self.speeds.insert(p.agent, p.plan.speed);
             let next = p.plan.next;
             match self.check_move(state.robots[i], next, planning.limits.v_max * planning.dt) {
                 Ok(()) => self.world.drive(i, next),
@@ -102,6 +105,8 @@ fn planner_error(planner: &PlannerSpec, report: &Report, plan: &PlanReport, stat
     let truth = *state.targets.first()?;
     match planner {
         PlannerSpec::Tracking(_) => plan.kalman.map(|k| k.mean.dist(truth)),
+        // The person estimates' errors are in `follow.csv`'s companions.
+        PlannerSpec::Follow(_) => None,
         PlannerSpec::Search(s) => {
             report.estimates.iter().find(|e| e.estimator == s.estimator && e.target == 0).map(|e| e.map.dist(truth))
         }

@@ -42,6 +42,7 @@ impl Clock<'_, '_> {
             want_pdf: self.scenario.wants_pdf(k),
             obstacles: state.obstacles.clone(),
             gone: self.roster.gone(),
+            people: state.people.clone(),
         }
     }
 

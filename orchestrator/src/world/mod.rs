@@ -7,6 +7,7 @@
 
 mod motion;
 pub mod obstacle;
+pub mod people;
 pub mod truth;
 
 use protocol::{Pose, Step, Vec2};
@@ -26,6 +27,9 @@ pub struct WorldState {
     pub targets: Vec<Vec2>,
     /// Obstacle `o`'s centre (`obstacles.csv`).
     pub obstacles: Vec<Vec2>,
+    /// Person `p`'s positions at the step's sensor samples, the last at
+    /// the step itself (`people.csv`).
+    pub people: Vec<Vec<Vec2>>,
 }
 
 /// Every robot's and target's path.
@@ -34,6 +38,7 @@ pub struct World {
     robots: Vec<Motion>,
     targets: Vec<TargetPath>,
     obstacles: Vec<Motion>,
+    people: Option<people::PeopleSpec>,
     /// The current pose of each planned robot (`None`: scripted).
     planned: Vec<Option<Pose>>,
 }
@@ -85,6 +90,7 @@ impl World {
             robots: scenario.robots.iter().map(|r| r.motion.clone()).collect(),
             targets: (0..scenario.targets.len()).map(|t| TargetPath::of(scenario, t)).collect(),
             obstacles: scenario.obstacles.iter().map(|o| o.motion.clone()).collect(),
+            people: scenario.people.clone(),
             planned: scenario.robots.iter().map(|r| r.planned.then(|| r.motion.pose_at(1))).collect(),
         }
     }
@@ -132,6 +138,7 @@ impl World {
             robots: (0..self.robots.len()).map(|i| self.robot_pose(i, step)).collect(),
             targets: self.targets.iter().map(|p| p.at(step)).collect(),
             obstacles: self.obstacles.iter().map(|m| m.position_at(step)).collect(),
+            people: self.people.iter().map(|p| people::samples_at(p, step)).collect(),
         }
     }
 }
