@@ -73,11 +73,12 @@ fn tick_golden_bytes() {
         want_pdf: true,
         obstacles: vec![Vec2::new(30.0, 40.0)],
         gone: vec![Gone { agent: 2, last_step: 6 }],
+        people: vec![vec![Vec2::new(1.0, 2.0)]],
     });
     let bytes = encode(&tick);
     assert_eq!(
         hex(&bytes),
-        "0900888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e400000000000004440010206"
+        "0900888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e4000000000000044400102060101000000000000f03f0000000000000040"
     );
     assert_eq!(decode::<Command>(&bytes), Ok(tick));
 }
@@ -128,10 +129,12 @@ fn report_inbox_golden_bytes() {
         estimates: vec![],
         inbox,
         plan: None,
+        people: vec![],
     });
     let bytes = encode(&report);
-    // ... readings 00, estimates 00, inbox 04 01 00 00 00 00 00 02, plan 00.
-    assert!(hex(&bytes).ends_with("0000040100000000000200"), "{}", hex(&bytes));
+    // ... readings 00, estimates 00, inbox 04 01 00 00 00 00 00 02, plan
+    // 00, people 00.
+    assert!(hex(&bytes).ends_with("000004010000000000020000"), "{}", hex(&bytes));
     assert_eq!(decode::<Upward>(&bytes), Ok(report));
     assert_eq!(inbox.rejected(), 0, "what never came was never rejected");
 }

@@ -9,6 +9,7 @@
 mod control;
 mod inputs;
 pub mod observe;
+pub mod people;
 mod planning;
 mod reach;
 mod restart;
@@ -117,6 +118,8 @@ pub struct Clock<'a, 'o> {
     verdicts: BTreeMap<AgentId, Option<String>>,
     /// Agents' liveliness over Zenoh ([`reach`]).
     reach: Reach,
+    /// Each planned robot's speed during the coming step (its last plan's).
+    speeds: BTreeMap<AgentId, f64>,
     stop: bool,
     step: Step,
 }
@@ -193,6 +196,7 @@ impl<'a, 'o> Clock<'a, 'o> {
             possible: scenario.network.topology.possible_links(n),
             verdicts: BTreeMap::new(),
             reach: Reach::default(),
+            speeds: BTreeMap::new(),
             stop: false,
             step: 0,
         })
