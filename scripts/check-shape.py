@@ -2,8 +2,9 @@
 """The code's shape, checked: what Cargo cannot enforce by itself.
 
 1. The crates' dependency rules (from `cargo tree`): estimation and planning
-   depend on no transport, tokio or iceoryx2; the orchestrator does not
-   depend on the agent; record depends on no crate of ours but protocol.
+   depend on no transport, tokio or iceoryx2, nor does teamwork; the
+   orchestrator does not depend on the agent, nor on the robot's MILP
+   (good_lp, microlp: teamwork's `robot` feature); record depends on no crate of ours but protocol.
    transport alone reaches no tokio; with its `zenoh` feature (on in the
    binaries) Zenoh brings its own tokio runtime, but transport's code stays
    synchronous: tokio is never a direct dependency of it.
@@ -23,7 +24,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-CRATES = ["protocol", "estimation", "planning", "transport", "record", "agent", "saboteur", "orchestrator"]
+CRATES = ["protocol", "estimation", "planning", "teamwork", "transport", "record", "agent", "saboteur", "orchestrator"]
 MAX_LINES = 500
 # (crate, crates it must not reach, through any path of normal dependencies)
 FORBIDDEN = [
@@ -32,7 +33,11 @@ FORBIDDEN = [
     ("protocol", ["estimation", "planning", "transport", "record", "agent", "orchestrator", "iceoryx2", "tokio"]),
     ("record", ["estimation", "planning", "transport", "agent", "orchestrator", "iceoryx2", "tokio"]),
     ("transport", ["estimation", "planning", "agent", "orchestrator", "tokio"]),
-    ("orchestrator", ["agent", "planning", "saboteur"]),
+    ("teamwork", ["transport", "tokio", "iceoryx2", "agent", "orchestrator"]),
+    # The orchestrator drives the simulated person (teamwork without its
+    # `robot` feature); the robot's planner (the MILP and its solver) stays
+    # in the agent.
+    ("orchestrator", ["agent", "planning", "saboteur", "good_lp", "microlp"]),
 ]
 # (crate, features, crates it must not depend on directly)
 FORBIDDEN_DIRECT = [
