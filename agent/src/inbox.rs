@@ -152,6 +152,7 @@ mod tests {
             want_pdf: false,
             obstacles: vec![],
             gone: vec![],
+            teamwork: None,
         }
     }
 

@@ -45,6 +45,7 @@ fn spec(agent: AgentId, first_step: Step, clock: ClockMode) -> AgentSpec {
         },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
     }
 }
 
@@ -69,6 +70,7 @@ fn tick(step: Step, links_in: Vec<AgentId>, gone: Vec<AgentId>) -> Tick {
                 last_step: 1,
             })
             .collect(),
+        teamwork: None,
     }
 }
 

@@ -50,6 +50,8 @@ pub struct Agent {
     held: Vec<Arrival>,
     /// The planner, for a robot that moves itself.
     mission: Option<Mission>,
+    /// The robot of a task run (issue 16).
+    teamwork: Option<crate::mission::teamwork::TeamworkMission>,
     /// What waiting for the neighbours' messages came to (a transport
     /// that does not order them before the tick, [`peer_wait`]).
     waits: Waits,
@@ -101,7 +103,8 @@ impl Agent {
             spec.estimators.iter().map(|&k| kinds::build(k, &spec, &grid)).collect::<Result<Vec<_>, _>>()?;
         estimators.sort_by_key(|e| e.rounds() > 0);
         let mission = Mission::new(&spec, &grid)?;
-        Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new(), mission, waits: Waits::default() })
+        let teamwork = spec.teamwork.as_ref().map(crate::mission::teamwork::TeamworkMission::new);
+        Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new(), mission, teamwork, waits: Waits::default() })
     }
 
     pub fn context(&self) -> &Context {
@@ -177,9 +180,11 @@ impl Agent {
             m.step(tick, &readings, &self.estimators, &self.grid)
         });
 
+        let teamwork = self.teamwork.as_mut().zip(tick.teamwork.as_ref()).map(|(m, t)| m.step(k, t));
+
         // Send: the buffers for the neighbours, the report for the orchestrator.
         let message = encode(&AgentMessage { header: self.header(k), payloads });
-        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan };
+        let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan, teamwork };
         Ok(StepOutput { message, report })
     }
 

@@ -33,6 +33,7 @@ fn spec(agent: u16) -> AgentSpec {
         limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
     }
 }
 
@@ -52,6 +53,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         want_pdf: false,
         obstacles: vec![],
         gone: vec![],
+        teamwork: None,
     }))
 }
 

@@ -54,6 +54,7 @@ fn spec(agent: u16) -> AgentSpec {
         },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
     }
 }
 
@@ -78,6 +79,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         want_pdf: false,
         obstacles: vec![],
         gone: vec![],
+        teamwork: None,
     }))
 }
 

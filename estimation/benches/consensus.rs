@@ -36,6 +36,7 @@ fn spec(side: u32) -> AgentSpec {
         limits: TransportLimits { max_message_bytes: 1 << 26, subscriber_buffer: 14 },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
     }
 }
 

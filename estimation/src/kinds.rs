@@ -216,6 +216,7 @@ mod tests {
             limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
         }
     }
 

@@ -81,4 +81,6 @@ pub struct Report {
     pub inbox: Inbox,
     /// What the planner chose, for a robot with a mission.
     pub plan: Option<crate::planning::PlanReport>,
+    /// A task run's robot: what it did (issue 16).
+    pub teamwork: Option<crate::teamwork::TeamworkReport>,
 }

@@ -20,6 +20,7 @@ pub mod orchestrator_to_agent;
 pub mod planning;
 pub mod sensor;
 pub mod service;
+pub mod teamwork;
 pub mod validate;
 
 pub use codec::{decode, encode, DecodeError, Message, PROTOCOL_VERSION};

@@ -62,6 +62,8 @@ pub struct AgentSpec {
     /// `Some`: this robot moves itself by its planner; `None`: it follows
     /// the orchestrator's script.
     pub mission: Option<Mission>,
+    /// `Some`: this robot works with a simulated person (issue 16).
+    pub teamwork: Option<crate::teamwork::TeamworkSpec>,
 }
 
 impl AgentSpec {
@@ -104,6 +106,8 @@ pub struct Tick {
     /// last step it reported: they make no pairs now, so a FIFO filter
     /// stops waiting for theirs (a restarted robot leaves this list).
     pub gone: Vec<Gone>,
+    /// A task run's step (issue 16).
+    pub teamwork: Option<crate::teamwork::TeamworkTick>,
 }
 
 /// A robot with no process, and the last step it reported.

@@ -158,6 +158,10 @@ pub fn check_tick(t: &Tick, ctx: &Context) -> Result<(), Invalid> {
     if let Some(g) = t.gone.iter().find(|g| g.last_step >= t.header.step) {
         return Err(Invalid::StepOutOfRange(g.last_step));
     }
+    if let Some(w) = &t.teamwork {
+        at_most("tasks", w.done.len(), crate::teamwork::MAX_TASKS)?;
+        finite("teamwork", w.person.is_finite() && w.robot.is_finite())?;
+    }
     Ok(())
 }
 
@@ -202,6 +206,13 @@ fn check_report(r: &Report, ctx: &Context, owner: u16) -> Result<(), Invalid> {
     }
     if let Some(plan) = &r.plan {
         check_plan(plan)?;
+    }
+    if let Some(w) = &r.teamwork {
+        at_most("belief", w.belief.len(), crate::teamwork::MAX_TASKS)?;
+        if let Some(c) = &w.change {
+            at_most("plan", c.person.len().max(c.robot.len()), crate::teamwork::MAX_TASKS)?;
+        }
+        finite("teamwork", w.is_finite())?;
     }
     Ok(())
 }
@@ -331,7 +342,7 @@ mod tests {
             pdf,
         };
         let up = |e: Estimate| {
-            Upward::Report(Report { header: header(0, 1), pose: Pose::default(), readings: vec![], estimates: vec![e], inbox: Inbox::default(), plan: None })
+            Upward::Report(Report { header: header(0, 1), pose: Pose::default(), readings: vec![], estimates: vec![e], inbox: Inbox::default(), plan: None, teamwork: None })
         };
         assert_eq!(check_upward(&up(estimate(Some(vec![0.25; 4]), 1.0)), &ctx(), 0), Ok(()));
         assert_eq!(

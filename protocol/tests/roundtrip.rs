@@ -142,16 +142,17 @@ proptest! {
     fn commands_round_trip(h in header(), p in pose(), truth in prop::collection::vec(vec2(), 0..4),
                            links in prop::collection::vec(any::<u16>(), 0..8), want_pdf in any::<bool>(),
                            obstacles in prop::collection::vec(vec2(), 0..4),
-                           gone in prop::collection::vec((any::<u16>(), any::<u32>()), 0..4)) {
+                           gone in prop::collection::vec((any::<u16>(), any::<u32>()), 0..4),
+                           teamwork in prop::option::of(teamwork_tick())) {
         let gone = gone.into_iter().map(|(agent, last_step)| Gone { agent, last_step }).collect();
-        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles, gone });
+        let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles, gone, teamwork });
         prop_assert_eq!(decode::<Command>(&encode(&c)), Ok(c));
     }
 
     #[test]
     fn reports_round_trip(h in header(), p in pose(), es in prop::collection::vec(estimate(), 0..3),
-                          plan in prop::option::of(plan())) {
-        let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default(), plan });
+                          plan in prop::option::of(plan()), teamwork in prop::option::of(teamwork_report())) {
+        let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default(), plan, teamwork });
         prop_assert_eq!(decode::<Upward>(&encode(&u)), Ok(u));
     }
 
@@ -210,4 +211,29 @@ proptest! {
         bytes[i] = b;
         let _ = decode::<AgentMessage>(&bytes);
     }
+}
+
+fn teamwork_tick() -> impl Strategy<Value = protocol::teamwork::TeamworkTick> {
+    use protocol::teamwork::{DoneBy, TaskDone, TeamworkTick};
+    let done = prop::option::of((any::<u32>(), 0..3u8).prop_map(|(step, b)| TaskDone {
+        step,
+        by: [DoneBy::Person, DoneBy::Robot, DoneBy::Both][usize::from(b)],
+    }));
+    (vec2(), vec2(), prop::collection::vec(done, 0..8), prop::option::of(any::<u16>()))
+        .prop_map(|(person, robot, done, oracle_goal)| TeamworkTick { person, robot, done, oracle_goal })
+}
+
+fn teamwork_report() -> impl Strategy<Value = protocol::teamwork::TeamworkReport> {
+    use protocol::teamwork::{PlanChange, PlanReason, TeamworkReport};
+    let change = (0..5u8, prop::option::of(any::<u16>()), prop::collection::vec(any::<u16>(), 0..6), prop::collection::vec(any::<u16>(), 0..6), -1e3..1e3f64, any::<u32>())
+        .prop_map(|(r, person_first, person, robot, makespan, solve_us)| PlanChange {
+            reason: [PlanReason::Start, PlanReason::Exhausted, PlanReason::Deadlock, PlanReason::PersonReached, PlanReason::Deviation][usize::from(r)],
+            person_first,
+            person,
+            robot,
+            makespan,
+            solve_us,
+        });
+    (vec2(), prop::option::of(any::<u16>()), prop::collection::vec(0.0..1.0f64, 0..8), prop::option::of(change))
+        .prop_map(|(next, goal, belief, change)| TeamworkReport { next, goal, belief, change })
 }

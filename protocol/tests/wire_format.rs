@@ -35,7 +35,7 @@ fn agent_message_golden_bytes() {
     let bytes = encode(&sample_message());
     assert_eq!(
         hex(&bytes),
-        "08888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
+        "09888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
     );
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(sample_message()));
 }
@@ -53,7 +53,7 @@ fn particle_payload_golden_bytes() {
     let bytes = encode(&m);
     // payloads: 2; LifoPf = 02, no pairs; FifoPf = 03, no pairs, one row
     // (time 1, bitmap of one byte 0x03).
-    assert_eq!(hex(&bytes), "08888e98a8c0e08081010103020200030001010103");
+    assert_eq!(hex(&bytes), "09888e98a8c0e08081010103020200030001010103");
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(m));
 }
 
@@ -69,13 +69,44 @@ fn tick_golden_bytes() {
         want_pdf: true,
         obstacles: vec![Vec2::new(30.0, 40.0)],
         gone: vec![Gone { agent: 2, last_step: 6 }],
+        teamwork: None,
     });
     let bytes = encode(&tick);
     assert_eq!(
         hex(&bytes),
-        "0800888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e400000000000004440010206"
+        "0900888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e40000000000000444001020600"
     );
     assert_eq!(decode::<Command>(&bytes), Ok(tick));
+}
+
+/// A task run's report (issue 16): appended to `Report` as an option.
+#[test]
+fn teamwork_report_golden_bytes() {
+    use protocol::agent_to_orchestrator::Report;
+    use protocol::teamwork::{PlanChange, PlanReason, TeamworkReport};
+    let up = Upward::Report(Report {
+        header: header(4, 0),
+        pose: Pose::default(),
+        readings: vec![],
+        estimates: vec![],
+        inbox: Inbox::default(),
+        plan: None,
+        teamwork: Some(TeamworkReport {
+            next: Vec2::new(1.0, 2.0),
+            goal: Some(3),
+            belief: vec![0.5, 0.5],
+            change: Some(PlanChange { reason: PlanReason::Deviation, person_first: Some(1), person: vec![1], robot: vec![3, 0], makespan: 4.0, solve_us: 7 }),
+        }),
+    });
+    let bytes = encode(&up);
+    // ... plan None (00), teamwork Some (01): next (1, 2), goal Some(3),
+    // two beliefs, change Some: Deviation (04), person_first Some(1),
+    // person [1], robot [3, 0], makespan 4.0, solve_us 7.
+    assert_eq!(
+        hex(&bytes),
+        "0901888e98a8c0e080810100040000000000000000000000000000000000000000000000000000000000000000000001000000000000f03f0000000000000040010302000000000000e03f000000000000e03f010401010101020300000000000000104007"
+    );
+    assert_eq!(decode::<Upward>(&bytes), Ok(up));
 }
 
 #[test]

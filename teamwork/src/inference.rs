@@ -7,31 +7,8 @@
 //! (the person moves at constant speed in any direction; a finite set of
 //! headings stands for the circle).
 
-use serde::{Deserialize, Serialize};
-
 use crate::geom::P2;
-pub use crate::value::log_sum_exp;
-use crate::value::ValueModel;
-
-/// The inference's parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct InferenceModel {
-    /// Rationality coefficient the robot assumes of the person.
-    pub beta: f64,
-    pub value: ValueModel,
-    /// Headings the normaliser sums over.
-    pub headings: usize,
-}
-
-impl Default for InferenceModel {
-    fn default() -> Self {
-        Self {
-            beta: 10.0,
-            value: ValueModel::default(),
-            headings: 32,
-        }
-    }
-}
+pub use crate::value::{log_sum_exp, InferenceModel};
 
 /// The belief over candidate goals (task indices of the layout).
 #[derive(Debug, Clone, PartialEq)]

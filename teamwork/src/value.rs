@@ -49,3 +49,24 @@ pub fn log_sum_exp(v: &[f64]) -> f64 {
     }
     m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
 }
+
+/// The inference's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct InferenceModel {
+    /// Rationality coefficient the robot assumes of the person.
+    pub beta: f64,
+    pub value: ValueModel,
+    /// Headings the normaliser sums over.
+    pub headings: usize,
+}
+
+impl Default for InferenceModel {
+    fn default() -> Self {
+        Self {
+            beta: 10.0,
+            value: ValueModel::default(),
+            headings: 32,
+        }
+    }
+}
+

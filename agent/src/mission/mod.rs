@@ -6,6 +6,7 @@
 
 mod obstacles;
 mod search;
+pub mod teamwork;
 mod tracking;
 
 use std::time::Duration;
