@@ -114,6 +114,15 @@ pub fn new_swarm_id() -> SwarmId {
 }
 
 /// `run.json`: the scenario as `record::RunInfo`, with the provenance.
+/// The scenario part of `run.json`, with a task run's `tasks` (issue 16).
+fn scenario_json(scenario: &Scenario) -> Value {
+    let mut v = scenario.record_json();
+    if let Some(t) = &scenario.tasks {
+        v["tasks"] = t.json();
+    }
+    v
+}
+
 fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &[u32], transport: TransportKind) -> Value {
     let provenance = record::run_info::Provenance {
         version: env!("CARGO_PKG_VERSION"),
@@ -122,13 +131,13 @@ fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &
         pids,
         transport: transport.name(),
     };
-    match record::RunInfo::of_scenario(scenario.record_json(), provenance) {
+    match record::RunInfo::of_scenario(scenario_json(scenario), provenance) {
         Ok(info) => info.to_json(),
         // The scenario's own JSON lacks a key RunInfo requires: a bug,
         // and the record still gets the scenario rather than nothing.
         Err(e) => {
             tracing::error!("run.json without its provenance: {e}");
-            scenario.record_json()
+            scenario_json(scenario)
         }
     }
 }

@@ -140,6 +140,7 @@ pub struct Scenario {
     pub obstacles: Vec<Obstacle>,
     /// Restart policy and per-robot agent programs.
     pub supervision: crate::supervise::Supervision,
+    pub tasks: Option<crate::world::tasks::TaskRun>, // `[tasks]`: a task run (issue 16)
 }
 
 impl Scenario {
@@ -202,6 +203,7 @@ impl Scenario {
             limits,
             prior: self.prior.clone(),
             mission: self.mission(agent),
+            teamwork: self.tasks.as_ref().map(crate::world::tasks::TaskRun::spec),
         }
     }
 

@@ -33,6 +33,7 @@ mod reserve;
 pub mod robots;
 pub mod run_info;
 pub mod summary;
+pub mod tasks;
 pub mod topology;
 pub mod truth;
 

@@ -26,6 +26,7 @@ mod report;
 mod scale;
 mod scheduled;
 mod signals;
+mod tasks;
 mod trials;
 mod trials_jobs;
 mod zenoh;

@@ -20,6 +20,7 @@ mod planning;
 mod raw;
 mod sensor;
 mod supervision;
+mod tasks;
 mod validate;
 
 use std::io::Read;

@@ -34,6 +34,8 @@ pub(crate) struct RawConfig {
     #[serde(default)]
     pub obstacles: Vec<RawObstacle>,
     pub supervision: Option<RawSupervision>,
+    /// `[tasks]`: a task run with a simulated person (issue 16).
+    pub tasks: Option<super::tasks::RawTasks>,
 }
 
 /// `[supervision]`: what happens to a failed agent process.

@@ -126,6 +126,7 @@ pub(crate) fn scenario(
         pdf_steps(&top.field("record"), raw.record.as_ref(), run.steps, over.steps.is_some())?;
     let supervision =
         supervision(&top.field("supervision"), raw.supervision.as_ref(), &robots_key, &raw.robots)?;
+    let tasks = raw.tasks.as_ref().map(|t| super::tasks::tasks(&top.field("tasks"), t, &mut robots, &grid)).transpose()?;
 
     Ok(Scenario {
         name,
@@ -147,6 +148,7 @@ pub(crate) fn scenario(
         planning,
         obstacles,
         supervision,
+        tasks,
     })
 }
 

@@ -16,6 +16,7 @@ pub mod metrics;
 pub mod plan_facts;
 pub mod plan_figures;
 pub mod plan_summary;
+pub mod tasks_summary;
 pub mod plots;
 pub mod summary_md;
 

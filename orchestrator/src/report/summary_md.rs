@@ -28,6 +28,7 @@ pub fn render(
     facts(&mut out, records, bound);
     estimators(&mut out, records, table);
     super::plan_summary::render(&mut out, records);
+    super::tasks_summary::render(&mut out, records);
     events(&mut out, records);
     let _ = writeln!(out, "## Figures\n");
     for (file, what) in figures {

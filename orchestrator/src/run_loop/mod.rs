@@ -13,6 +13,7 @@ mod planning;
 mod restart;
 mod roster;
 mod step;
+mod tasks;
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::mpsc::Receiver;
@@ -114,6 +115,8 @@ pub struct Clock<'a, 'o> {
     /// Per planned robot, what its safety layer said of the move it made
     /// last (the `fallback` of its plan report), for a breach's event.
     verdicts: BTreeMap<AgentId, Option<String>>,
+    /// A task run's person and tasks (issue 16).
+    tasks: Option<crate::world::tasks::TaskWorld>,
     stop: bool,
     step: Step,
 }
@@ -148,6 +151,7 @@ impl<'a, 'o> Clock<'a, 'o> {
     pub fn new(scenario: &'a Scenario, parts: Parts<'o>) -> Result<Self, ClockError> {
         let n = scenario.n_robots();
         let Parts { swarm, bus, record, inputs, supervisor, period, observers, transport } = parts;
+        let tasks = tasks::task_world(scenario, &record)?;
         Ok(Self {
             scenario,
             swarm,
@@ -178,6 +182,7 @@ impl<'a, 'o> Clock<'a, 'o> {
             },
             possible: scenario.network.topology.possible_links(n),
             verdicts: BTreeMap::new(),
+            tasks,
             stop: false,
             step: 0,
         })

@@ -20,6 +20,7 @@ impl Clock<'_, '_> {
     /// Applies what takes effect at `k` and computes the links of step `k`.
     pub(super) fn begin_step(&mut self, k: Step) -> Result<LinkSet, ClockError> {
         self.apply_due(k)?;
+        self.prepare_tasks();
         for event in std::mem::take(&mut self.pending.taking_effect) {
             self.record.event(k, "control", event)?;
         }
@@ -42,6 +43,7 @@ impl Clock<'_, '_> {
             want_pdf: self.scenario.wants_pdf(k),
             obstacles: state.obstacles.clone(),
             gone: self.roster.gone(),
+            teamwork: self.tasks.as_ref().map(|t| t.tick()),
         }
     }
 
@@ -70,6 +72,7 @@ impl Clock<'_, '_> {
             observer.step(&view, &mut self.record)?;
         }
         self.apply_moves(k, &planned, &state)?;
+        self.advance_tasks(k, reports)?;
         self.record.flush_step()?;
         Ok(())
     }

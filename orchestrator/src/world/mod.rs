@@ -7,6 +7,7 @@
 
 mod motion;
 pub mod obstacle;
+pub mod tasks;
 pub mod truth;
 
 use protocol::{Pose, Step, Vec2};

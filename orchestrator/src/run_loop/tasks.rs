@@ -1,0 +1,34 @@
+//! The loop's side of a task run (issue 16): the person picks a task
+//! before the tick, and after the reports the robot's move, the person's
+//! step and what is done ([`TaskWorld`]).
+
+use std::collections::BTreeMap;
+
+use protocol::agent_to_orchestrator::Report;
+use protocol::{AgentId, Step};
+
+use super::{Clock, ClockError};
+use crate::world::tasks::TaskWorld;
+
+impl Clock<'_, '_> {
+    pub(super) fn prepare_tasks(&mut self) {
+        if let Some(t) = self.tasks.as_mut() {
+            t.prepare();
+        }
+    }
+
+    /// Step `k`'s end for a task run; the robot (agent 0) is driven where
+    /// its accepted move took it.
+    pub(super) fn advance_tasks(&mut self, k: Step, reports: &BTreeMap<AgentId, Report>) -> Result<(), ClockError> {
+        let Some(t) = self.tasks.as_mut() else { return Ok(()) };
+        let report = reports.get(&0).and_then(|r| r.teamwork.as_ref());
+        let pose = t.advance(k, report, &mut self.record)?;
+        self.world.drive(0, pose);
+        Ok(())
+    }
+}
+
+/// The task world of `scenario`, its files in the record's folder.
+pub(super) fn task_world(scenario: &crate::scenario::Scenario, record: &record::Record) -> Result<Option<TaskWorld>, ClockError> {
+    Ok(scenario.tasks.as_ref().map(|t| TaskWorld::new(t, scenario.seed, record.dir())).transpose()?)
+}
