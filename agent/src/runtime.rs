@@ -180,7 +180,7 @@ impl Agent {
             m.step(tick, &readings, &self.estimators, &self.grid)
         });
 
-        let teamwork = self.teamwork.as_mut().zip(tick.teamwork.as_ref()).map(|(m, t)| m.step(k, t));
+        let teamwork = self.teamwork.as_mut().zip(tick.teamwork.as_ref()).map(|(m, t)| Box::new(m.step(k, t)));
 
         // Send: the buffers for the neighbours, the report for the orchestrator.
         let message = encode(&AgentMessage { header: self.header(k), payloads });

@@ -82,5 +82,6 @@ pub struct Report {
     /// What the planner chose, for a robot with a mission.
     pub plan: Option<crate::planning::PlanReport>,
     /// A task run's robot: what it did (issue 16).
-    pub teamwork: Option<crate::teamwork::TeamworkReport>,
+    /// Boxed to keep `Upward` small.
+    pub teamwork: Option<Box<crate::teamwork::TeamworkReport>>,
 }

@@ -106,8 +106,8 @@ pub struct Tick {
     /// last step it reported: they make no pairs now, so a FIFO filter
     /// stops waiting for theirs (a restarted robot leaves this list).
     pub gone: Vec<Gone>,
-    /// A task run's step (issue 16).
-    pub teamwork: Option<crate::teamwork::TeamworkTick>,
+    /// A task run's step (issue 16); boxed to keep `Command` small.
+    pub teamwork: Option<Box<crate::teamwork::TeamworkTick>>,
 }
 
 /// A robot with no process, and the last step it reported.

@@ -143,7 +143,7 @@ proptest! {
                            links in prop::collection::vec(any::<u16>(), 0..8), want_pdf in any::<bool>(),
                            obstacles in prop::collection::vec(vec2(), 0..4),
                            gone in prop::collection::vec((any::<u16>(), any::<u32>()), 0..4),
-                           teamwork in prop::option::of(teamwork_tick())) {
+                           teamwork in prop::option::of(teamwork_tick().prop_map(Box::new))) {
         let gone = gone.into_iter().map(|(agent, last_step)| Gone { agent, last_step }).collect();
         let c = Command::Tick(Tick { header: h, pose: p, truth, links_in: links.clone(), links_out: links.clone(), links_in_now: links, want_pdf, obstacles, gone, teamwork });
         prop_assert_eq!(decode::<Command>(&encode(&c)), Ok(c));
@@ -151,7 +151,7 @@ proptest! {
 
     #[test]
     fn reports_round_trip(h in header(), p in pose(), es in prop::collection::vec(estimate(), 0..3),
-                          plan in prop::option::of(plan()), teamwork in prop::option::of(teamwork_report())) {
+                          plan in prop::option::of(plan()), teamwork in prop::option::of(teamwork_report().prop_map(Box::new))) {
         let u = Upward::Report(Report { header: h, pose: p, readings: vec![], estimates: es, inbox: Inbox::default(), plan, teamwork });
         prop_assert_eq!(decode::<Upward>(&encode(&u)), Ok(u));
     }

@@ -91,12 +91,12 @@ fn teamwork_report_golden_bytes() {
         estimates: vec![],
         inbox: Inbox::default(),
         plan: None,
-        teamwork: Some(TeamworkReport {
+        teamwork: Some(Box::new(TeamworkReport {
             next: Vec2::new(1.0, 2.0),
             goal: Some(3),
             belief: vec![0.5, 0.5],
             change: Some(PlanChange { reason: PlanReason::Deviation, person_first: Some(1), person: vec![1], robot: vec![3, 0], makespan: 4.0, solve_us: 7 }),
-        }),
+        })),
     });
     let bytes = encode(&up);
     // ... plan None (00), teamwork Some (01): next (1, 2), goal Some(3),

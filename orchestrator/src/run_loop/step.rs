@@ -43,7 +43,7 @@ impl Clock<'_, '_> {
             want_pdf: self.scenario.wants_pdf(k),
             obstacles: state.obstacles.clone(),
             gone: self.roster.gone(),
-            teamwork: self.tasks.as_ref().map(|t| t.tick()),
+            teamwork: self.tasks.as_ref().map(|t| Box::new(t.tick())),
         }
     }
 

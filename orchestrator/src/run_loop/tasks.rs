@@ -21,7 +21,7 @@ impl Clock<'_, '_> {
     /// its accepted move took it.
     pub(super) fn advance_tasks(&mut self, k: Step, reports: &BTreeMap<AgentId, Report>) -> Result<(), ClockError> {
         let Some(t) = self.tasks.as_mut() else { return Ok(()) };
-        let report = reports.get(&0).and_then(|r| r.teamwork.as_ref());
+        let report = reports.get(&0).and_then(|r| r.teamwork.as_deref());
         let pose = t.advance(k, report, &mut self.record)?;
         self.world.drive(0, pose);
         Ok(())
