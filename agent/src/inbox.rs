@@ -199,6 +199,7 @@ mod tests {
             obstacles: vec![],
             gone: vec![],
             people: vec![],
+            teamwork: None,
         }
     }
 

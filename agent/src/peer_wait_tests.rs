@@ -45,6 +45,7 @@ fn spec(agent: AgentId, first_step: Step, clock: ClockMode) -> AgentSpec {
         },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
     }
 }
 
@@ -70,6 +71,7 @@ fn tick(step: Step, links_in: Vec<AgentId>, gone: Vec<AgentId>) -> Tick {
             })
             .collect(),
         people: vec![],
+        teamwork: None,
     }
 }
 

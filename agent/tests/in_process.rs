@@ -33,6 +33,7 @@ fn spec(agent: u16) -> AgentSpec {
         limits: TransportLimits { max_message_bytes: 1 << 20, subscriber_buffer: 4 },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
     }
 }
 
@@ -53,6 +54,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         obstacles: vec![],
         gone: vec![],
         people: vec![],
+        teamwork: None,
     }))
 }
 

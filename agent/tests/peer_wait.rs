@@ -54,6 +54,7 @@ fn spec(agent: u16) -> AgentSpec {
         },
         prior: protocol::planning::Prior::Uniform,
         mission: None,
+        teamwork: None,
     }
 }
 
@@ -79,6 +80,7 @@ fn tick(i: u16, k: u32) -> Vec<u8> {
         obstacles: vec![],
         gone: vec![],
         people: vec![],
+        teamwork: None,
     }))
 }
 

@@ -116,6 +116,15 @@ pub fn new_swarm_id() -> SwarmId {
 }
 
 /// `run.json`: the scenario as `record::RunInfo`, with the provenance.
+/// The scenario part of `run.json`, with a task run's `tasks` (issue 16).
+fn scenario_json(scenario: &Scenario) -> Value {
+    let mut v = scenario.record_json();
+    if let Some(t) = &scenario.tasks {
+        v["tasks"] = t.json();
+    }
+    v
+}
+
 fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &[u32], transport: TransportKind) -> Value {
     let provenance = record::run_info::Provenance {
         version: env!("CARGO_PKG_VERSION"),
@@ -124,7 +133,7 @@ fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &
         pids,
         transport: transport.name(),
     };
-    match record::RunInfo::of_scenario(scenario.record_json(), provenance) {
+    match record::RunInfo::of_scenario(scenario_json(scenario), provenance) {
         Ok(info) => {
             let mut json = info.to_json();
             if let (Value::Object(keys), false) = (&mut json, scenario.supervision.hosts.is_empty()) {
@@ -136,7 +145,7 @@ fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &
         // and the record still gets the scenario rather than nothing.
         Err(e) => {
             tracing::error!("run.json without its provenance: {e}");
-            scenario.record_json()
+            scenario_json(scenario)
         }
     }
 }

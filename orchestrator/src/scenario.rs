@@ -127,12 +127,10 @@ pub struct Scenario {
     pub targets: Vec<TargetSpec>,
     /// Checked against `robots.len()`.
     pub network: Network,
-    /// Sorted by step (stable: at one step, undoings first, then the
-    /// config's entries in file order); every robot and link they name
-    /// exists, every step is in `1..=steps`.
+    /// Sorted by step (stable: undoings first, then file order); every
+    /// robot and link they name exists, every step is in `1..=steps`.
     pub actions: Vec<ScheduledAction>,
-    /// Steps at which full PDFs are written to `pdf/`, ascending, no
-    /// duplicates, each in `1..=steps`.
+    /// Steps whose full PDFs go to `pdf/`: ascending, unique, in `1..=steps`.
     pub pdf_steps: Vec<Step>,
     pub prior: Prior,
     /// Set when some robot is planned.
@@ -140,7 +138,9 @@ pub struct Scenario {
     pub obstacles: Vec<Obstacle>,
     /// Restart policy and per-robot agent programs.
     pub supervision: crate::supervise::Supervision,
+    /// `[people]` (chapter 5) and `[tasks]` (chapter 6).
     pub people: Option<crate::world::people::PeopleSpec>,
+    pub tasks: Option<crate::world::tasks::TaskRun>,
 }
 
 impl Scenario {
@@ -203,6 +203,7 @@ impl Scenario {
             limits,
             prior: self.prior.clone(),
             mission: self.mission(agent),
+            teamwork: self.tasks.as_ref().map(crate::world::tasks::TaskRun::spec),
         }
     }
 
@@ -222,14 +223,12 @@ impl Scenario {
         })
     }
 
-    /// The resolved scenario in `run.json`'s shape (docs/RECORD.md): `name`,
-    /// `seed`, `steps`, `clock`, `rate` (the pace used, `--rate` or
-    /// `run.rate`, when either is set), `step_timeout_ms`,
-    /// `grid`, `estimators`, `fifo` (`trimming`, `window`), `prior`,
-    /// `network` (its topology's parameters, `loss` when set), `actions`
-    /// (as [`action_json`] with `at`), `record.pdf_steps`, `agents` (`id`,
-    /// `sensor`, `estimators`, `motion`) and `targets` (`id`, `motion`,
-    /// `model`). The run adds `version` and each agent's `pid`.
+    /// The resolved scenario in `run.json`'s shape (docs/RECORD.md): `name`, `seed`, `steps`,
+    /// `clock`, `rate` (the pace used, `--rate` or `run.rate`, when either is set),
+    /// `step_timeout_ms`, `grid`, `estimators`, `fifo` (`trimming`, `window`), `prior`, `network`
+    /// (its topology's parameters, `loss` when set), `actions` (as [`action_json`] with `at`),
+    /// `record.pdf_steps`, `agents` (`id`, `sensor`, `estimators`, `motion`) and `targets` (`id`,
+    /// `motion`, `model`). The run adds `version` and each agent's `pid`.
     pub fn record_json(&self) -> Value {
         let estimators: Vec<&str> = self.estimators.iter().map(EstimatorKind::name).collect();
         let agents: Vec<Value> = self

@@ -89,4 +89,7 @@ pub struct Report {
     pub plan: Option<crate::planning::PlanReport>,
     /// What the robot read of and believes about people.
     pub people: Vec<crate::people::PersonReport>,
+    /// A task run's robot: what it did (issue 16).
+    /// Boxed to keep `Upward` small.
+    pub teamwork: Option<Box<crate::teamwork::TeamworkReport>>,
 }

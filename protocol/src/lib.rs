@@ -21,6 +21,7 @@ pub mod people;
 pub mod planning;
 pub mod sensor;
 pub mod service;
+pub mod teamwork;
 pub mod validate;
 
 pub use codec::{decode, encode, DecodeError, Message, PROTOCOL_VERSION};

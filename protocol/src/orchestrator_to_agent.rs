@@ -62,6 +62,8 @@ pub struct AgentSpec {
     /// `Some`: this robot moves itself by its planner; `None`: it follows
     /// the orchestrator's script.
     pub mission: Option<Mission>,
+    /// `Some`: this robot works with a simulated person (issue 16).
+    pub teamwork: Option<crate::teamwork::TeamworkSpec>,
 }
 
 impl AgentSpec {
@@ -108,6 +110,8 @@ pub struct Tick {
     /// (`people[p][j]`, in time order, the last at the step itself);
     /// only the sensor model reads them.
     pub people: Vec<Vec<Vec2>>,
+    /// A task run's step (issue 16); boxed to keep `Command` small.
+    pub teamwork: Option<Box<crate::teamwork::TeamworkTick>>,
 }
 
 /// A robot with no process, and the last step it reported.

@@ -74,13 +74,45 @@ fn tick_golden_bytes() {
         obstacles: vec![Vec2::new(30.0, 40.0)],
         gone: vec![Gone { agent: 2, last_step: 6 }],
         people: vec![vec![Vec2::new(1.0, 2.0)]],
+        teamwork: None,
     });
     let bytes = encode(&tick);
     assert_eq!(
         hex(&bytes),
-        "0900888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e4000000000000044400102060101000000000000f03f0000000000000040"
+        "0900888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e4000000000000044400102060101000000000000f03f000000000000004000"
     );
     assert_eq!(decode::<Command>(&bytes), Ok(tick));
+}
+
+/// A task run's report (issue 16): appended to `Report` as an option.
+#[test]
+fn teamwork_report_golden_bytes() {
+    use protocol::agent_to_orchestrator::Report;
+    use protocol::teamwork::{PlanChange, PlanReason, TeamworkReport};
+    let up = Upward::Report(Report {
+        header: header(4, 0),
+        pose: Pose::default(),
+        readings: vec![],
+        estimates: vec![],
+        inbox: Inbox::default(),
+        plan: None,
+        people: vec![],
+        teamwork: Some(Box::new(TeamworkReport {
+            next: Vec2::new(1.0, 2.0),
+            goal: Some(3),
+            belief: vec![0.5, 0.5],
+            change: Some(PlanChange { reason: PlanReason::Deviation, person_first: Some(1), person: vec![1], robot: vec![3, 0], makespan: 4.0, solve_us: 7 }),
+        })),
+    });
+    let bytes = encode(&up);
+    // ... inbox (eight zeros), plan None (00), people none (00), teamwork Some (01): next (1, 2), goal Some(3),
+    // two beliefs, change Some: Deviation (04), person_first Some(1),
+    // person [1], robot [3, 0], makespan 4.0, solve_us 7.
+    assert_eq!(
+        hex(&bytes),
+        "0901888e98a8c0e0808101000400000000000000000000000000000000000000000000000000000000000000000000000001000000000000f03f0000000000000040010302000000000000e03f000000000000e03f010401010101020300000000000000104007"
+    );
+    assert_eq!(decode::<Upward>(&bytes), Ok(up));
 }
 
 #[test]
@@ -130,11 +162,12 @@ fn report_inbox_golden_bytes() {
         inbox,
         plan: None,
         people: vec![],
+        teamwork: None,
     });
     let bytes = encode(&report);
     // ... readings 00, estimates 00, inbox 04 01 00 00 00 00 00 02, plan
-    // 00, people 00.
-    assert!(hex(&bytes).ends_with("000004010000000000020000"), "{}", hex(&bytes));
+    // 00, people 00, teamwork 00.
+    assert!(hex(&bytes).ends_with("00000401000000000002000000"), "{}", hex(&bytes));
     assert_eq!(decode::<Upward>(&bytes), Ok(report));
     assert_eq!(inbox.rejected(), 0, "what never came was never rejected");
 }

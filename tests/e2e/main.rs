@@ -27,6 +27,7 @@ mod report;
 mod scale;
 mod scheduled;
 mod signals;
+mod tasks;
 mod trials;
 mod trials_jobs;
 mod two_hosts;

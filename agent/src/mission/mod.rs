@@ -7,6 +7,7 @@
 mod follow;
 mod obstacles;
 mod search;
+pub mod teamwork;
 mod tracking;
 
 use std::time::Duration;

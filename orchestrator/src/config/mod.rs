@@ -21,6 +21,7 @@ mod planning;
 mod raw;
 mod sensor;
 mod supervision;
+mod tasks;
 mod validate;
 
 use std::io::Read;

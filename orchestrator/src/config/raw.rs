@@ -41,6 +41,8 @@ pub(crate) struct RawConfig {
     pub hosts: Vec<RawHost>,
     /// `[people]`: a person walking a generated cluttered field (chapter 5).
     pub people: Option<RawPeople>,
+    /// `[tasks]`: a task run with a simulated person (issue 16).
+    pub tasks: Option<super::tasks::RawTasks>,
 }
 
 /// `[zenoh]`.

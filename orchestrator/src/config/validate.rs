@@ -136,6 +136,7 @@ pub(crate) fn scenario(
     let mut supervision =
         supervision(&top.field("supervision"), raw.supervision.as_ref(), &robots_key, &raw.robots)?;
     supervision.hosts = super::hosts::hosts(&top.field("zenoh"), raw.zenoh.as_ref(), &top.field("hosts"), &raw.hosts, robots.len())?;
+    let tasks = raw.tasks.as_ref().map(|t| super::tasks::tasks(&top.field("tasks"), t, &mut robots, &grid)).transpose()?;
 
     Ok(Scenario {
         name,
@@ -158,6 +159,7 @@ pub(crate) fn scenario(
         obstacles,
         supervision,
         people,
+        tasks,
     })
 }
 

@@ -29,6 +29,7 @@ pub fn render(
     estimators(&mut out, records, table);
     super::plan_summary::render(&mut out, records);
     super::people::render(&mut out, &records.iter().map(|r| r.dir.as_path()).collect::<Vec<_>>());
+    super::tasks_summary::render(&mut out, records);
     events(&mut out, records);
     let _ = writeln!(out, "## Figures\n");
     for (file, what) in figures {

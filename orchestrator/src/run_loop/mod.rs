@@ -15,6 +15,7 @@ mod reach;
 mod restart;
 mod roster;
 mod step;
+mod tasks;
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::mpsc::Receiver;
@@ -120,6 +121,8 @@ pub struct Clock<'a, 'o> {
     reach: Reach,
     /// Each planned robot's speed during the coming step (its last plan's).
     speeds: BTreeMap<AgentId, f64>,
+    /// A task run's person and tasks (issue 16).
+    tasks: Option<crate::world::tasks::TaskWorld>,
     stop: bool,
     step: Step,
 }
@@ -165,6 +168,7 @@ impl<'a, 'o> Clock<'a, 'o> {
     pub fn new(scenario: &'a Scenario, parts: Parts<'o>) -> Result<Self, ClockError> {
         let n = scenario.n_robots();
         let Parts { swarm, bus, record, inputs, supervisor, period, observers, transport } = parts;
+        let tasks = tasks::task_world(scenario, &record)?;
         Ok(Self {
             scenario,
             swarm,
@@ -197,6 +201,7 @@ impl<'a, 'o> Clock<'a, 'o> {
             verdicts: BTreeMap::new(),
             reach: Reach::default(),
             speeds: BTreeMap::new(),
+            tasks,
             stop: false,
             step: 0,
         })

@@ -8,6 +8,7 @@
 mod motion;
 pub mod obstacle;
 pub mod people;
+pub mod tasks;
 pub mod truth;
 
 use protocol::{Pose, Step, Vec2};
