@@ -13,12 +13,22 @@ use crate::runtime::{self, Exit};
 use transport::ports::IoxPorts;
 use transport::{Transport, ZENOH_ENDPOINT_VAR};
 
-/// Logging to stderr, filtered by `RUST_LOG` (default: warnings).
+/// Logging to stderr, filtered by `RUST_LOG` (default: this program's
+/// info lines, the libraries' warnings). `swarm` points stderr at
+/// `logs/agent-<i>.log`: colour codes only on a terminal, never in a file.
 pub fn init_tracing() {
+    use std::io::IsTerminal;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(DEFAULT_LOG));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_writer(std::io::stderr)
+        .try_init();
 }
+
+/// The log filter without `RUST_LOG`.
+pub const DEFAULT_LOG: &str = "info,iceoryx2=warn,zenoh=warn,zenoh_transport=warn";
 
 /// The environment variable in which `swarm` passes its own pid.
 pub const ORCHESTRATOR_PID_VAR: &str = "SWARM_ORCHESTRATOR_PID";

@@ -20,6 +20,9 @@ fn main() -> ExitCode {
         }
         Command::Check(args) => cli::check::main(&args).map(success),
         Command::Ctl(args) => cli::ctl::main(&args).map(success),
+        Command::Export(args) => cli::export::main(&args).map(success),
+        Command::List(args) => cli::list::main(&args).map(success),
+        Command::Logs(args) => cli::logs::main(&args).map(success),
         Command::Report(args) => cli::report::main(&args).map(success),
         Command::Clean(args) => {
             init_tracing();
@@ -39,5 +42,10 @@ fn main() -> ExitCode {
 fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+    use std::io::IsTerminal;
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_writer(std::io::stderr)
+        .try_init();
 }

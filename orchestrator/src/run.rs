@@ -41,6 +41,8 @@ pub struct RunOptions {
     /// A process per robot over iceoryx2 or Zenoh, or every robot in one
     /// host process talking in memory (`--transport`).
     pub transport: TransportKind,
+    /// `--live`: serve the live page at this address (`crate::live`).
+    pub live: Option<String>,
 }
 
 pub struct RunOutcome {
@@ -117,6 +119,7 @@ pub fn new_swarm_id() -> SwarmId {
 fn run_json(scenario: &Scenario, swarm: SwarmId, program: &AgentProgram, pids: &[u32], transport: TransportKind) -> Value {
     let provenance = record::run_info::Provenance {
         version: env!("CARGO_PKG_VERSION"),
+        commit: env!("SWARM_GIT_COMMIT"),
         swarm_id: swarm.to_string(),
         agent_program: program.path.display().to_string(),
         pids,
@@ -197,6 +200,10 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let log_dir = dir.join("logs");
     std::fs::create_dir_all(&log_dir).map_err(|source| RecordError { path: log_dir.clone(), source })?;
     record.write_json("run.json", &run_json(&scenario, swarm, &program, &[], transport))?;
+    // The record describes itself: its columns' units and meanings, and
+    // the grid beside the PDFs.
+    record.write_json("schema.json", &record::schema::json())?;
+    record.pdf_grid(&scenario.grid)?;
 
     let (life_tx, life_rx) = mpsc::channel::<ClockInput>();
     let (sup_tx, mut sup_rx) = tokio::sync::mpsc::unbounded_channel::<SupervisorRequest>();
@@ -206,6 +213,8 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let (done_tx, done_rx) = oneshot::channel::<()>();
     let (reaped_tx, reaped_rx) = mpsc::channel::<()>();
 
+    let feed = opts.live.as_ref().map(|_| crate::live::Feed::new());
+    let clock_feed = feed.clone();
     let clock_scenario = scenario.clone();
     let clock_program = program.clone();
     let rate = opts.rate.or(scenario.rate);
@@ -230,7 +239,9 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             };
             record.write_json("run.json", &run_json(&scenario, swarm, &clock_program, &pids, transport))?;
             let started = Instant::now();
-            let mut rows = RecordRows { grid: scenario.grid };
+            let sensors = scenario.sensors().iter().map(|s| record::measurements::SensorKind::of(s.model.kind())).collect();
+            let mut rows = RecordRows { grid: scenario.grid, sensors, pdf_steps: scenario.pdf_steps.clone() };
+            let mut live_frames = clock_feed.map(|feed| crate::live::LiveFrames { feed, grid: scenario.grid, steps: scenario.steps });
             let mut plan_rows = (scenario.planning.is_some() || !scenario.obstacles.is_empty())
                 .then(|| PlanRecord::create(record.dir()))
                 .transpose()?
@@ -243,7 +254,11 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             }
             observers.push(&mut score);
             observers.push(&mut bar);
-            let parts = Parts { swarm, bus, record, inputs: life_rx, supervisor: sup_tx, period, observers, transport };
+            let all_pdfs = live_frames.is_some();
+            if let Some(live) = live_frames.as_mut() {
+                observers.push(live);
+            }
+            let parts = Parts { swarm, bus, record, inputs: life_rx, supervisor: sup_tx, period, observers, transport, all_pdfs };
             let mut clock = Clock::new(&scenario, parts)?;
             clock.await_ready(&pids)?;
             let mut outcome = clock.run()?;
@@ -333,6 +348,13 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     if let Err(e) = &server {
         tracing::warn!("no live control for this run: {e}");
     }
+    let live = match (&opts.live, feed) {
+        (Some(addr), Some(feed)) => start_live(addr, &scenario, life_tx.clone(), feed).await,
+        _ => None,
+    };
+    // `swarm list` finds the run while it goes; the entry goes with it.
+    let live_url = live.as_ref().map(|l| format!("http://{}/", l.addr));
+    let registered = register(&scenario, swarm, &dir, live_url);
 
     let mut done_rx = done_rx;
     let mut stop_signal = None;
@@ -358,6 +380,8 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
         }
     }
     drop(server);
+    drop(live);
+    drop(registered);
     supervisor.reap_all(SHUTDOWN_GRACE).await;
     drop(life_tx);
     let _ = reaped_tx.send(());
@@ -380,6 +404,53 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
         stopped_early: end.stopped_early,
         stop_signal: stop_signal.filter(|_| end.stopped_early),
     })
+}
+
+/// The run's entry in the registry of running swarms (`swarm list`);
+/// a run that cannot register still runs.
+fn register(scenario: &Scenario, swarm: SwarmId, dir: &Path, live: Option<String>) -> Option<crate::registry::Entry> {
+    let started = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let entry = crate::registry::RunEntry {
+        swarm_id: swarm.to_string(),
+        run_dir: std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf()),
+        name: scenario.name.clone(),
+        pid: std::process::id(),
+        agents: scenario.n_robots(),
+        steps: scenario.steps,
+        started,
+        live,
+    };
+    crate::registry::Entry::register(&entry)
+        .map_err(|e| tracing::warn!("swarm list will not show this run: {e}"))
+        .ok()
+}
+
+/// The live page's server; a run whose address cannot be bound still
+/// runs, without it.
+async fn start_live(addr: &str, scenario: &Scenario, clock: mpsc::Sender<ClockInput>, feed: crate::live::Feed) -> Option<crate::live::LiveServer> {
+    let n = scenario.n_robots();
+    let g = scenario.grid;
+    let possible = scenario.network.topology.possible_links(n).map(|l| l.edges());
+    let scene = json!({
+        "name": scenario.name,
+        "steps": scenario.steps,
+        "agents": n,
+        "estimators": scenario.estimators.iter().map(|e| e.name()).collect::<Vec<_>>(),
+        "grid": { "x_min": g.x_min, "x_max": g.x_max, "y_min": g.y_min, "y_max": g.y_max, "nx": g.nx, "ny": g.ny },
+        "obstacles": scenario.record_json().get("obstacles").cloned().unwrap_or(Value::Null),
+        "possible_links": possible,
+    });
+    match crate::live::LiveServer::start(&crate::live::bind_address(addr), clock, feed, scene).await {
+        Ok(server) => {
+            eprintln!("swarm: live view at http://{}/", server.addr);
+            Some(server)
+        }
+        Err(e) => {
+            tracing::warn!("no live view: cannot listen on {addr}: {e}");
+            eprintln!("swarm: no live view: cannot listen on {addr}: {e}");
+            None
+        }
+    }
 }
 
 /// Starts the robots: a process each, or one host for all of them.

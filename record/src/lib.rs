@@ -32,6 +32,7 @@ pub mod read;
 mod reserve;
 pub mod robots;
 pub mod run_info;
+pub mod schema;
 pub mod summary;
 pub mod topology;
 pub mod truth;
@@ -134,8 +135,17 @@ impl Record {
         self.topology.row(&topology::Row { step, from, to })
     }
 
-    pub fn measurement(&mut self, step: u32, agent: u16, target: u16, r: &Reading) -> Result<(), RecordError> {
-        self.measurements.row(&measurements::Row::new(step, agent, target, r))
+    /// One reading of `agent`, whose sensor is of kind `sensor`.
+    pub fn measurement(&mut self, step: u32, agent: u16, target: u16, r: &Reading, sensor: measurements::SensorKind) -> Result<(), RecordError> {
+        self.measurements.row(&measurements::Row::new(step, agent, target, r, sensor))
+    }
+
+    /// `pdf/grid.json`: the grid every PDF of the record is on.
+    pub fn pdf_grid(&self, grid: &GridSpec) -> Result<(), RecordError> {
+        let value = schema::grid_json((grid.x_min, grid.x_max), (grid.y_min, grid.y_max), grid.nx as usize, grid.ny as usize);
+        let text = serde_json::to_string_pretty(&value).unwrap_or_default() + "\n";
+        let written = write_aside(&self.pdf, &self.dir.join("pdf"), "grid.json", text.as_bytes());
+        self.on_failure(written)
     }
 
     pub fn estimate(&mut self, row: &EstimateRow<'_>) -> Result<(), RecordError> {

@@ -49,6 +49,10 @@ pub struct RunInfo {
     pub obstacles: Vec<ObstacleInfo>,
     #[serde(default)]
     pub version: String,
+    /// The git commit `swarm` was built from (`unknown` outside git);
+    /// empty in a record from before the key.
+    #[serde(default)]
+    pub commit: String,
     #[serde(default)]
     pub swarm_id: String,
     #[serde(default)]
@@ -209,6 +213,8 @@ impl ObstacleInfo {
 /// What the run adds to the scenario's own description.
 pub struct Provenance<'a> {
     pub version: &'a str,
+    /// The git commit of the build (`unknown` outside git).
+    pub commit: &'a str,
     pub swarm_id: String,
     pub agent_program: String,
     /// The agents' first pids, in id order; empty before they start.
@@ -223,6 +229,7 @@ impl RunInfo {
     pub fn of_scenario(scenario: Value, provenance: Provenance<'_>) -> Result<Self, serde_json::Error> {
         let mut info: RunInfo = serde_json::from_value(scenario)?;
         info.version = provenance.version.to_owned();
+        info.commit = provenance.commit.to_owned();
         info.swarm_id = provenance.swarm_id;
         info.agent_program = provenance.agent_program;
         info.transport = provenance.transport.to_owned();
@@ -267,10 +274,11 @@ mod tests {
     #[test]
     fn a_scenario_goes_through_unchanged_but_for_the_provenance() {
         let provenance =
-            Provenance { version: "0.1.0", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[11, 12], transport: "memory" };
+            Provenance { version: "0.1.0", commit: "abc123", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[11, 12], transport: "memory" };
         let info = RunInfo::of_scenario(scenario(), provenance).unwrap();
         let mut want = scenario();
         want["version"] = "0.1.0".into();
+        want["commit"] = "abc123".into();
         want["swarm_id"] = "ab".into();
         want["agent_program"] = "/a".into();
         want["transport"] = "memory".into();
@@ -281,7 +289,7 @@ mod tests {
         // Read back, it is the same value.
         assert_eq!(serde_json::from_value::<RunInfo>(info.to_json()).unwrap(), info);
         // Before the spawn: no pids at all.
-        let provenance = Provenance { version: "0.1.0", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[], transport: "iox" };
+        let provenance = Provenance { version: "0.1.0", commit: "abc123", swarm_id: "ab".into(), agent_program: "/a".into(), pids: &[], transport: "iox" };
         let info = RunInfo::of_scenario(scenario(), provenance).unwrap();
         assert!(info.to_json()["agents"][0].get("pid").is_none());
     }

@@ -42,7 +42,14 @@ pub enum CtlCommand {
     /// Let the clock go on.
     Resume,
     /// Print the step, the live agents and the links up.
-    Status,
+    Status {
+        /// Print them again whenever the step changes, until the run ends.
+        #[arg(long)]
+        watch: bool,
+        /// With --watch: how often to ask, in seconds.
+        #[arg(long, default_value_t = 0.5, requires = "watch")]
+        interval: f64,
+    },
 }
 
 fn parse_group(text: &str) -> Result<Vec<AgentId>> {
@@ -72,11 +79,48 @@ fn action(command: &CtlCommand) -> Result<Action> {
         CtlCommand::Restart { agent } => Action::Restart { agent: *agent },
         CtlCommand::Pause => Action::Pause,
         CtlCommand::Resume => Action::Resume,
-        CtlCommand::Status => Action::Status,
+        CtlCommand::Status { .. } => Action::Status,
     })
 }
 
+fn print_status(s: &protocol::control::Status) {
+    let links: Vec<String> = s.links_up.iter().map(|(a, b)| format!("{a}->{b}")).collect();
+    println!("step {}/{}{}", s.step, s.steps, if s.paused { " (paused)" } else { "" });
+    println!("live agents: {:?}", s.live);
+    println!("links up ({}): {}", links.len(), links.join(" "));
+}
+
+/// `status --watch`: a status whenever it changes, until the run ends
+/// (its socket goes away), then exit 0.
+fn watch(run_dir: &std::path::Path, interval: f64) -> Result<()> {
+    let interval = std::time::Duration::from_secs_f64(interval.clamp(0.05, 3600.0));
+    let mut last = None;
+    loop {
+        match orchestrator::control::client::send(run_dir, Action::Status) {
+            Ok(ControlReply::Status(s)) => {
+                if last.as_ref() != Some(&s) {
+                    print_status(&s);
+                    println!();
+                    use std::io::Write;
+                    let _ = std::io::stdout().flush();
+                    last = Some(s);
+                }
+            }
+            Ok(other) => bail!("status: unexpected reply {other:?}"),
+            Err(e) if last.is_none() => return Err(e.into()),
+            Err(_) => {
+                println!("the run has ended");
+                return Ok(());
+            }
+        }
+        std::thread::sleep(interval);
+    }
+}
+
 pub fn main(args: &Args) -> Result<()> {
+    if let CtlCommand::Status { watch: true, interval } = args.command {
+        return watch(&args.run_dir, interval);
+    }
     let action = action(&args.command)?;
     let name = action.name();
     match orchestrator::control::client::send(&args.run_dir, action)? {
@@ -86,10 +130,7 @@ pub fn main(args: &Args) -> Result<()> {
         }
         ControlReply::Refused { reason } => bail!("{name} refused: {reason}"),
         ControlReply::Status(s) => {
-            let links: Vec<String> = s.links_up.iter().map(|(a, b)| format!("{a}->{b}")).collect();
-            println!("step {}/{}{}", s.step, s.steps, if s.paused { " (paused)" } else { "" });
-            println!("live agents: {:?}", s.live);
-            println!("links up ({}): {}", links.len(), links.join(" "));
+            print_status(&s);
             Ok(())
         }
     }

@@ -4,6 +4,9 @@
 pub mod check;
 pub mod clean;
 pub mod ctl;
+pub mod export;
+pub mod list;
+pub mod logs;
 pub mod report;
 pub mod run;
 
@@ -24,5 +27,8 @@ pub enum Command {
     Check(check::Args),
     Clean(clean::Args),
     Ctl(ctl::Args),
+    List(list::Args),
+    Export(export::Args),
+    Logs(logs::Args),
     Report(report::Args),
 }

@@ -95,6 +95,12 @@ pub struct Args {
     /// A folder that holds no record is never deleted.
     #[arg(long)]
     pub replace: bool,
+    /// Serve a live view of the run (field, robots, links, posteriors,
+    /// errors; click a link to toggle it, buttons to pause, heal, kill,
+    /// restart) at http://ADDR/: `--live` alone on 127.0.0.1 with a free
+    /// port (printed), `--live=8080`, `--live=0.0.0.0:8080`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = "", conflicts_with = "trials")]
+    pub live: Option<String>,
 }
 
 /// The exit status is the run's [`Ending`] (README, "Exit status").
@@ -126,7 +132,14 @@ pub fn main(args: &Args) -> Result<ExitCode> {
     eprintln!("swarm: running {} with {n} agents{how} into {}", scenario.name, out.display());
     let outcome = runtime.block_on(run(
         scenario,
-        RunOptions { out, rate: args.rate, progress: std::io::stderr().is_terminal(), replace: args.replace, transport },
+        RunOptions {
+            out,
+            rate: args.rate,
+            progress: std::io::stderr().is_terminal(),
+            replace: args.replace,
+            transport,
+            live: args.live.clone(),
+        },
     ))?;
     println!("{}", outcome.table);
     println!(

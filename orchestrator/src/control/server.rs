@@ -301,7 +301,9 @@ async fn serve(
     let _ = tokio::time::timeout(limits.reply_deadline, tokio_io::write(&mut stream, &encode(&reply))).await;
 }
 
-async fn ask(clock: &Sender<ClockInput>, request: ControlRequest) -> ControlReply {
+/// Hands `request` to the clock and waits for its answer: the one way
+/// in for `swarm ctl` and the live page alike.
+pub(crate) async fn ask(clock: &Sender<ClockInput>, request: ControlRequest) -> ControlReply {
     let (tx, rx) = oneshot::channel();
     if clock.send(ClockInput::Control { action: request.action, reply: tx }).is_err() {
         return ControlReply::Refused { reason: "the run is finishing".into() };

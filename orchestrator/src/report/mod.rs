@@ -23,9 +23,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use metrics::{AgentKey, Averaged, Metric};
-use plots::lines::{HLine, Line, LineChart};
+use plots::lines::{HLine, Line, LineChart, Marker};
 use plots::pdf::{Panel, PdfFigure};
-use plots::PlotError;
+use plots::{Draw, PlotError};
 use record::{Loaded, ReadError};
 
 pub use record::CF;
@@ -89,7 +89,7 @@ pub fn write(run_dir: &Path, options: &Options) -> Result<Report, ReportError> {
     let records = record::read::record_dirs(run_dir)?.iter().map(|d| Loaded::load(d)).collect::<Result<Vec<_>, _>>()?;
     let dir = run_dir.join("report");
     std::fs::create_dir_all(&dir).map_err(|source| ReportError::Write { path: dir.clone(), source })?;
-    let mut w = Writer { dir, files: Vec::new(), figures: Vec::new() };
+    let mut w = Writer { dir, files: Vec::new(), figures: Vec::new(), skipped: Vec::new() };
     let first = &records[0];
     let trials = |band: &str| {
         if records.len() > 1 {
@@ -102,23 +102,26 @@ pub fn write(run_dir: &Path, options: &Options) -> Result<Report, ReportError> {
     let (suffix, cf_suffix) = (trials("bands: \u{b1}"), trials("band: CF \u{b1}"));
     let name = &first.run.name;
 
+    let markers = event_markers(first);
+    let over = if records.len() > 1 { format!("agents; mean of {} trials", records.len()) } else { "agents".to_owned() };
     for (metric, file, title, y) in [
         (Metric::Error, "error", "MAP estimate error", "MAP error [m]"),
         (Metric::Entropy, "entropy", "Entropy of each PDF", "entropy [nats]"),
     ] {
         let targets = first.n_targets();
         let which = if targets > 1 { "mean over targets; " } else { "" };
-        let chart = agent_chart(&records, metric, None, format!("{title}: {name}{cf_suffix}"), y);
-        w.svg(
-            &format!("{file}.svg"),
-            &format!("{title} per agent and CF ({which}one line per agent per estimator)"),
-            chart.draw(),
-        )?;
+        let mut chart = estimator_chart(&records, metric, None, format!("{title}: {name} (mean over {over}; band \u{b1}1 s.d.)"), y);
+        chart.markers = markers.clone();
+        w.figure(file, &format!("{title}: one line per estimator, the mean over {over} with a band of one s.d., and CF ({which}events marked)"), &chart)?;
+        let mut chart = agent_chart(&records, metric, None, format!("{title} per agent: {name}{cf_suffix}"), y);
+        chart.markers = markers.clone();
+        w.figure(&format!("{file}_agents"), &format!("{title} per agent and CF ({which}one line per agent per estimator)"), &chart)?;
         if targets > 1 {
             for t in first.run.targets.iter().map(|t| t.id) {
-                let chart =
-                    agent_chart(&records, metric, Some(t), format!("{title}, target {t}: {name}{cf_suffix}"), y);
-                w.svg(&format!("{file}_t{t}.svg"), &format!("{title} of target {t}"), chart.draw())?;
+                let mut chart =
+                    estimator_chart(&records, metric, Some(t), format!("{title}, target {t}: {name} (mean over {over})"), y);
+                chart.markers = markers.clone();
+                w.figure(&format!("{file}_t{t}"), &format!("{title} of target {t}, per estimator"), &chart)?;
             }
         }
     }
@@ -130,12 +133,13 @@ pub fn write(run_dir: &Path, options: &Options) -> Result<Report, ReportError> {
         y_desc: "bytes per link [B]".into(),
         lines: estimator_lines(first, &bytes, "", false),
         hline: None,
+        markers: markers.clone(),
     };
-    w.svg(
-        "bytes.svg",
-        "bytes each agent sent per out-link at each step, mean over agents, per estimator",
-        chart.draw(),
-    )?;
+    if chart.has_data() {
+        w.figure("bytes", "bytes each agent sent per out-link at each step, mean over agents, per estimator", &chart)?;
+    } else {
+        w.skip("bytes", "no agent had a link up at any step");
+    }
 
     let (max, mean): (Vec<_>, Vec<_>) = records.iter().map(metrics::cb_pairs).unzip();
     let (max, mean) = (metrics::average(&max), metrics::average(&mean));
@@ -148,18 +152,34 @@ pub fn write(run_dir: &Path, options: &Options) -> Result<Report, ReportError> {
         y_desc: "CB size [pairs]".into(),
         lines,
         hline: bound.map(|b| HLine { label: format!("2N(N-1)T_u = {b}"), value: b as f64 }),
+        markers,
     };
-    w.svg("cb_size.svg", "CB pairs, max and mean over agents, against the Corollary 4 bound", chart.draw())?;
+    if chart.has_data() {
+        w.figure("cb_size", "CB pairs, max and mean over agents, against the Corollary 4 bound", &chart)?;
+    } else {
+        w.skip("cb_size", "no estimator keeps a communication buffer");
+    }
 
     let trial = if records.len() > 1 { " (first trial)" } else { "" };
-    let svg = plots::topology::draw(&format!("Links up at each step: {name}{trial}"), &first.topology, first.run.steps);
-    w.svg("topology.svg", "which directed links were up at each step", svg)?;
+    if first.topology.is_empty() {
+        w.skip("topology", "no link was up at any step");
+    } else {
+        let title = format!("Links up at each step: {name}{trial}");
+        let fig = plots::topology::TopologyFigure { title: &title, links: &first.topology, steps: first.run.steps };
+        w.figure("topology", "which directed links were up at each step", &fig)?;
+    }
 
     pdf_figures(&mut w, first, options, trial)?;
     plan_figures::write(&mut w, &records, options, &suffix)?;
 
     let table = metrics::average_facts(&records.iter().map(metrics::facts).collect::<Vec<_>>());
-    let text = summary_md::render(&records, &table, bound, &w.figures);
+    let mut text = summary_md::render(&records, &table, bound, &w.figures);
+    if !w.skipped.is_empty() {
+        text.push_str("\nNot drawn (nothing to show):\n\n");
+        for (file, why) in &w.skipped {
+            text.push_str(&format!("- `{file}`: {why}\n"));
+        }
+    }
     w.file("summary.md", text.as_bytes())?;
     Ok(Report { dir: w.dir, files: w.files, trials: records.len() })
 }
@@ -170,14 +190,25 @@ struct Writer {
     files: Vec<PathBuf>,
     /// (file, what it shows), for summary.md.
     figures: Vec<(String, String)>,
+    /// (file, why not), figures left out for having nothing to show.
+    skipped: Vec<(String, String)>,
 }
 
 impl Writer {
-    fn svg(&mut self, file: &str, what: &str, svg: Result<String, PlotError>) -> Result<(), ReportError> {
-        let svg = svg.map_err(|source| ReportError::Plot { file: file.to_owned(), source })?;
-        self.file(file, svg.as_bytes())?;
-        self.figures.push((file.to_owned(), what.to_owned()));
+    /// `<stem>.svg` and `<stem>.png` of one figure.
+    fn figure(&mut self, stem: &str, what: &str, figure: &impl Draw) -> Result<(), ReportError> {
+        let file = format!("{stem}.svg");
+        let svg = plots::to_svg(figure).map_err(|source| ReportError::Plot { file: file.clone(), source })?;
+        self.file(&file, svg.as_bytes())?;
+        let png_file = format!("{stem}.png");
+        let png = plots::to_png(figure).map_err(|source| ReportError::Plot { file: png_file.clone(), source })?;
+        self.file(&png_file, &png)?;
+        self.figures.push((file, what.to_owned()));
         Ok(())
+    }
+
+    fn skip(&mut self, stem: &str, why: &str) {
+        self.skipped.push((format!("{stem}.svg"), why.to_owned()));
     }
 
     fn file(&mut self, file: &str, bytes: &[u8]) -> Result<(), ReportError> {
@@ -229,7 +260,69 @@ fn agent_chart(records: &[Loaded], metric: Metric, target: Option<u16>, title: S
             data: data.clone(),
         });
     }
-    LineChart { title, x_desc: "step".into(), y_desc: y.into(), lines, hline: None }
+    LineChart { title, x_desc: "step".into(), y_desc: y.into(), lines, hline: None, markers: Vec::new() }
+}
+
+/// Error or entropy: one line per estimator, the mean over every agent
+/// (and trial) at each step with a band of one standard deviation over
+/// them, estimators told apart by hue and dash; CF in black.
+fn estimator_chart(records: &[Loaded], metric: Metric, target: Option<u16>, title: String, y: &str) -> LineChart {
+    // One sample per (record, agent): estimator -> curve.
+    let samples: Vec<BTreeMap<String, metrics::Curve>> = records
+        .iter()
+        .flat_map(|r| metrics::per_agent(r, metric, target))
+        .map(|(key, curve)| BTreeMap::from([(key.estimator, curve)]))
+        .collect();
+    let curves = metrics::average(&samples);
+    let mut lines = estimator_lines(&records[0], &curves, "", false);
+    for (i, l) in lines.iter_mut().enumerate() {
+        // Alternate solid and dashed, so a line on top of another shows.
+        l.dashed = i % 2 == 1;
+        l.width = if i % 2 == 1 { 3 } else { 2 };
+    }
+    if let Some(data) = curves.get(CF) {
+        lines.push(Line { label: "CF".into(), colour: plots::CF_COLOUR, width: 2, dashed: false, band: true, data: data.clone() });
+    }
+    LineChart { title, x_desc: "step".into(), y_desc: y.into(), lines, hline: None, markers: Vec::new() }
+}
+
+/// The events worth a mark on a curve: the live and scheduled actions
+/// that change the links or the processes, and agents lost unasked.
+pub fn event_markers(record: &Loaded) -> Vec<Marker> {
+    let mut out = Vec::new();
+    let mut killed = std::collections::BTreeSet::new();
+    for e in &record.events {
+        let step = e["step"].as_u64().and_then(|s| u32::try_from(s).ok()).unwrap_or(0);
+        match e["event"].as_str() {
+            Some("control") => {
+                let action = e["action"].as_str().unwrap_or("?");
+                if matches!(action, "pause" | "resume" | "status") {
+                    continue;
+                }
+                let args = e["detail"].as_object().and_then(|d| d.values().next()).cloned().unwrap_or_default();
+                let n = |k: &str| args.get(k).and_then(|v| v.as_u64());
+                let label = match (n("a"), n("b"), n("agent")) {
+                    (Some(a), Some(b), _) => format!("{action} {a}-{b}"),
+                    (_, _, Some(agent)) => {
+                        if action == "kill" {
+                            killed.insert((agent, step));
+                        }
+                        format!("{action} {agent}")
+                    }
+                    _ => action.to_owned(),
+                };
+                out.push(Marker { step: e["effective_step"].as_u64().map_or(step, |s| s as u32), label });
+            }
+            Some("agent_exit") if e["lost"] == true && step > 0 => {
+                let agent = e["agent"].as_u64().unwrap_or(0);
+                if !killed.contains(&(agent, step)) && !killed.contains(&(agent, step.saturating_sub(1))) {
+                    out.push(Marker { step, label: format!("lost {agent}") });
+                }
+            }
+            _ => {}
+        }
+    }
+    out
 }
 
 /// One line per estimator, in its hue, labelled "<estimator><suffix>".
@@ -311,11 +404,10 @@ fn pdf_figures(w: &mut Writer, record: &Loaded, options: &Options, trial: &str) 
             agent,
             step,
         };
-        let file = format!("pdf_a{agent}_k{step}.svg");
-        w.svg(
-            &file,
+        w.figure(
+            &format!("pdf_a{agent}_k{step}"),
             &format!("agent {agent}'s PDF at step {step} with the truth, the robots and the links up"),
-            fig.draw(),
+            &fig,
         )?;
     }
     Ok(())

@@ -42,12 +42,12 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
     let trial = if records.len() > 1 { " (first trial)" } else { "" };
     let fig = trajectories(first, plans, &steps, format!("Trajectories: {name}{trial}"));
     let at = steps.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
-    w.svg(
-        "trajectories.svg",
+    w.figure(
+        "trajectories",
         &format!(
             "the field with the obstacles, each robot's and target's path, and at steps {at} the sensing domains and planned paths"
         ),
-        fig.draw(),
+        &fig,
     )?;
 
     let all: Vec<&Plans> = records.iter().filter_map(|r| r.plans.as_ref()).collect();
@@ -60,8 +60,9 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
             y_desc: "tr(P) [m^2]".into(),
             lines: robot_lines(&trace, &colours),
             hline: None,
+            markers: super::event_markers(first),
         };
-        w.svg("trace_p.svg", "tr(P) of each tracking robot's Kalman filter against the step", chart.draw())?;
+        w.figure("trace_p", "tr(P) of each tracking robot's Kalman filter against the step", &chart)?;
     }
     let clearance = metrics::average(&all.iter().map(|p| plan_facts::clearance(p)).collect::<Vec<_>>());
     if !clearance.is_empty() {
@@ -72,11 +73,12 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
             y_desc: "clearance [m]".into(),
             lines: robot_lines(&clearance, &colours),
             hline: safe.map(|value| HLine { label: "safe distance".into(), value }),
+            markers: super::event_markers(first),
         };
-        w.svg(
-            "clearance.svg",
+        w.figure(
+            "clearance",
             "each planned robot's distance to the nearest obstacle boundary, against the safe distance",
-            chart.draw(),
+            &chart,
         )?;
     }
     Ok(())

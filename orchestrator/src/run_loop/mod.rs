@@ -87,6 +87,9 @@ pub struct Parts<'o> {
     /// Under `memory` the robots share one process: kills and restarts
     /// are refused.
     pub transport: TransportKind,
+    /// Ask for every agent's PDFs at every step (`--live` shows them); the
+    /// record still holds only those of `record.pdf_steps`.
+    pub all_pdfs: bool,
 }
 
 pub struct Clock<'a, 'o> {
@@ -103,6 +106,7 @@ pub struct Clock<'a, 'o> {
     inputs: Receiver<ClockInput>,
     supervisor: UnboundedSender<SupervisorRequest>,
     transport: TransportKind,
+    all_pdfs: bool,
     pacer: Pacer,
     links: LinkControl,
     /// The links of the step in progress (for `status`).
@@ -147,7 +151,7 @@ pub fn limits(n_agents: usize, scenario: &Scenario) -> TransportLimits {
 impl<'a, 'o> Clock<'a, 'o> {
     pub fn new(scenario: &'a Scenario, parts: Parts<'o>) -> Result<Self, ClockError> {
         let n = scenario.n_robots();
-        let Parts { swarm, bus, record, inputs, supervisor, period, observers, transport } = parts;
+        let Parts { swarm, bus, record, inputs, supervisor, period, observers, transport, all_pdfs } = parts;
         Ok(Self {
             scenario,
             swarm,
@@ -168,6 +172,7 @@ impl<'a, 'o> Clock<'a, 'o> {
             inputs,
             supervisor,
             transport,
+            all_pdfs,
             pacer: Pacer { period, started: Instant::now(), paused: false },
             links: LinkControl::new(n, scenario.seed),
             current: LinkSet::new(n),

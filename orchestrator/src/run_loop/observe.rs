@@ -67,6 +67,11 @@ pub trait Observer {
 /// measurements, estimates (CF first), PDFs, and rejected messages.
 pub struct RecordRows {
     pub grid: GridSpec,
+    /// Each robot's sensor kind, by agent id, beside its readings.
+    pub sensors: Vec<record::measurements::SensorKind>,
+    /// `record.pdf_steps`, sorted: the agents' PDFs of other steps (asked
+    /// for by `--live`) are not recorded.
+    pub pdf_steps: Vec<Step>,
 }
 
 impl Observer for RecordRows {
@@ -89,13 +94,14 @@ impl Observer for RecordRows {
             }
         }
         for (agent, report) in v.reports {
+            let sensor = self.sensors.get(usize::from(*agent)).copied().unwrap_or_default();
             for r in &report.readings {
-                record.measurement(k, *agent, r.target, &r.reading)?;
+                record.measurement(k, *agent, r.target, &r.reading, sensor)?;
             }
             for e in &report.estimates {
                 let name = e.estimator.name();
                 record.estimate(&EstimateRow::new(k, i64::from(*agent), name, e, truth(e)))?;
-                if let Some(pdf) = &e.pdf {
+                if let Some(pdf) = e.pdf.as_ref().filter(|_| self.pdf_steps.binary_search(&k).is_ok()) {
                     record.pdf(name, i64::from(*agent), e.target, k, &self.grid, pdf)?;
                 }
             }

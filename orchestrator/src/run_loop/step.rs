@@ -39,7 +39,7 @@ impl Clock<'_, '_> {
             links_in: previous.in_neighbours(me),
             links_out: links.out_neighbours(me),
             links_in_now: links.in_neighbours(me).into_iter().filter(|&j| self.roster.is_live(usize::from(j))).collect(),
-            want_pdf: self.scenario.wants_pdf(k),
+            want_pdf: self.all_pdfs || self.scenario.wants_pdf(k),
             obstacles: state.obstacles.clone(),
             gone: self.roster.gone(),
         }

@@ -218,6 +218,7 @@ pub async fn run_trials(
                 progress: opts.progress && jobs == 1,
                 replace: false,
                 transport: opts.transport,
+                live: None,
             };
             running.push((entry, Box::pin(run(trial.scenario, run_opts))));
         }

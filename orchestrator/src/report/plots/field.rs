@@ -2,10 +2,11 @@
 //! target's path, and at a few steps each robot's sensing domain, its pose
 //! and the path it planned then.
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{draw_legend, number, svg, LegendEntry, PlotError, Swatch, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
+use super::{draw_legend, number, Draw, LegendEntry, Output, PlotError, Swatch, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
 use record::run_info::{Domain, Outline};
 
 /// A robot at one of the chosen steps.
@@ -122,12 +123,22 @@ impl FieldFigure {
 
     /// The SVG text: the plot as near to the field's aspect as fits.
     pub fn draw(&self) -> Result<String, PlotError> {
-        let legend = self.legend();
+        super::to_svg(self)
+    }
+}
+
+impl Draw for FieldFigure {
+    fn size(&self) -> (u32, u32) {
         let (x0, x1, y0, y1) = self.extent();
         let plot_w = ((f64::from(PLOT_H) * (x1 - x0) / (y1 - y0)).round() as u32).clamp(320, 1100);
-        let width = plot_w + 90 + LEGEND_W;
-        let height = (PLOT_H + 110).max(90 + ROW as u32 * legend.len() as u32);
-        svg((width, height), |root| {
+        (plot_w + 90 + LEGEND_W, (PLOT_H + 110).max(90 + ROW as u32 * self.legend().len() as u32))
+    }
+
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _output: Output) -> Result<(), PlotError> {
+        let legend = self.legend();
+        let (x0, x1, y0, y1) = self.extent();
+        let (width, _) = self.size();
+        {
             let body = root.titled(&self.title, (FONT, TITLE_SIZE))?;
             let (plot, side) = body.split_horizontally(width - LEGEND_W);
             let mut chart = ChartBuilder::on(&plot)
@@ -187,7 +198,7 @@ impl FieldFigure {
                 draw_legend(&side, &legend, (8, 30), ROW)?;
             }
             Ok(())
-        })
+        }
     }
 }
 

@@ -1,6 +1,10 @@
-//! The report's figures, one module per kind. Each draws into an SVG
-//! string (plotters' SVG backend, text as `<text>` elements the viewer lays
-//! out), so they can be tested without touching the disk.
+//! The report's figures, one module per kind. Each is a [`Draw`]: drawn
+//! once into an SVG string (plotters' SVG backend, text as `<text>`
+//! elements the viewer lays out, heatmaps as embedded PNG rasters) and once
+//! into a PNG (plotters' bitmap backend, text from a system TrueType font
+//! through ab_glyph), so they can be tested without touching the disk.
+
+pub mod raster;
 
 pub mod field;
 pub mod lines;
@@ -15,7 +19,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 /// generic over the backend).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
-pub struct PlotError(String);
+pub struct PlotError(pub String);
 
 impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotError {
     fn from(e: DrawingAreaErrorKind<E>) -> Self {
@@ -24,6 +28,89 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotE
 }
 
 pub type SvgArea<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+/// How a figure's heatmaps are drawn: placeholders the SVG writer swaps
+/// for embedded PNG images, or cell by cell (a bitmap's pixels).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    Svg,
+    Png,
+}
+
+/// A figure that can be drawn on any plotters backend.
+pub trait Draw {
+    /// Width and height in pixels.
+    fn size(&self) -> (u32, u32);
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, output: Output) -> Result<(), PlotError>;
+    /// Embedded rasters of an SVG (placeholder colour, PNG bytes).
+    fn rasters(&self) -> Vec<raster::Raster> {
+        Vec::new()
+    }
+}
+
+/// The SVG text of `figure`, its heatmaps as embedded PNG images.
+pub fn to_svg(figure: &impl Draw) -> Result<String, PlotError> {
+    fonts()?;
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, figure.size()).into_drawing_area();
+        root.fill(&WHITE)?;
+        figure.draw_on(&root, Output::Svg)?;
+        root.present()?;
+    }
+    raster::embed(&out, &figure.rasters())
+}
+
+/// The PNG bytes of `figure` (8-bit RGB).
+pub fn to_png(figure: &impl Draw) -> Result<Vec<u8>, PlotError> {
+    fonts()?;
+    let (w, h) = figure.size();
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        figure.draw_on(&root, Output::Png)?;
+        root.present()?;
+    }
+    raster::png_rgb(w, h, &buf)
+}
+
+/// Where a sans-serif TrueType font is looked for (`SWARM_FONT` first).
+const FONT_FILES: [&str; 6] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/liberation-sans/LiberationSans-Regular.ttf",
+    "/Library/Fonts/Arial Unicode.ttf",
+];
+
+/// Registers the figures' font once: text needs its metrics in both
+/// backends and its glyphs in the bitmap one.
+pub fn fonts() -> Result<(), PlotError> {
+    static DONE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    DONE.get_or_init(|| {
+        let wanted = std::env::var("SWARM_FONT").ok();
+        let candidates = wanted.iter().map(String::as_str).chain(FONT_FILES);
+        for path in candidates {
+            let Ok(bytes) = std::fs::read(path) else { continue };
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            let mut ok = true;
+            for style in [FontStyle::Normal, FontStyle::Bold, FontStyle::Italic, FontStyle::Oblique] {
+                ok &= plotters::style::register_font(FONT, style, bytes).is_ok();
+            }
+            if ok {
+                return Ok(());
+            }
+        }
+        Err(format!(
+            "no TrueType font for the figures: install one (Debian: fonts-dejavu-core) or set SWARM_FONT to a .ttf file (looked in {})",
+            FONT_FILES.join(", ")
+        ))
+    })
+    .clone()
+    .map_err(PlotError)
+}
 
 pub const FONT: &str = "sans-serif";
 pub const TITLE_SIZE: u32 = 22;
@@ -84,7 +171,7 @@ pub struct LegendEntry {
 /// Draws `entries` top-down from `(x, y)` (pixels of `area`), `row` pixels
 /// apart. Legends are drawn beside the plot, not inside it, so they never
 /// hide a curve however many agents there are.
-pub fn draw_legend(area: &SvgArea<'_>, entries: &[LegendEntry], (x, y): (i32, i32), row: i32) -> Result<(), PlotError> {
+pub fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[LegendEntry], (x, y): (i32, i32), row: i32) -> Result<(), PlotError> {
     let font = (FONT, TICK_SIZE).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
     for (i, e) in entries.iter().enumerate() {
         let cy = y + row * i as i32;
@@ -95,7 +182,7 @@ pub fn draw_legend(area: &SvgArea<'_>, entries: &[LegendEntry], (x, y): (i32, i3
 }
 
 /// Draws one swatch centred vertically on `cy`, 26 pixels wide from `x`.
-pub fn draw_swatch(area: &SvgArea<'_>, swatch: Swatch, (x, cy): (i32, i32)) -> Result<(), PlotError> {
+pub fn draw_swatch<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, swatch: Swatch, (x, cy): (i32, i32)) -> Result<(), PlotError> {
     match swatch {
         Swatch::Line { colour, width, dashed: false } => {
             area.draw(&PathElement::new(vec![(x, cy), (x + 26, cy)], colour.stroke_width(width)))?;
@@ -159,6 +246,7 @@ pub fn number(v: f64) -> String {
 /// Runs `draw` on a fresh white SVG canvas of `size` pixels and returns
 /// the SVG text.
 pub fn svg(size: (u32, u32), draw: impl FnOnce(&SvgArea<'_>) -> Result<(), PlotError>) -> Result<String, PlotError> {
+    fonts()?;
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, size).into_drawing_area();

@@ -3,10 +3,12 @@
 //! circles labelled with their ids, and the links up at that step.
 
 use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{draw_swatch, number, svg, PlotError, SvgArea, Swatch, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
+use super::raster::{self, Raster};
+use super::{draw_swatch, number, Draw, Output, PlotError, Swatch, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
 use record::run_info::Grid;
 
 /// One heatmap: `mass[iy * nx + ix]` (summed over targets when there are
@@ -17,7 +19,7 @@ pub struct Panel {
     pub mass: Vec<f64>,
 }
 
-type MapChart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type MapChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// What one figure shows.
 #[derive(Debug, Clone)]
@@ -35,9 +37,9 @@ pub struct PdfFigure {
     pub step: u32,
 }
 
-/// Colour levels of the heatmap. Cells are drawn one rectangle per run of
-/// equal level along a row, and not at all at level 0 (the background), so
-/// a 100 x 100 grid with a peaked PDF stays a small file.
+/// Colour levels of the heatmap. In an SVG the heatmap is one embedded
+/// PNG, a pixel per cell; in a PNG cells are drawn one rectangle per run
+/// of equal level along a row, and not at all at level 0 (the background).
 const LEVELS: usize = 64;
 const PLOT_W: u32 = 420;
 const BAR_W: u32 = 110;
@@ -113,23 +115,10 @@ impl PdfFigure {
 
     /// The SVG text.
     pub fn draw(&self) -> Result<String, PlotError> {
-        let panel_w = PLOT_W + 80 + BAR_W;
-        let width = panel_w * self.panels.len().max(1) as u32;
-        let height = 40 + self.panel_height() + LEGEND_H;
-        svg((width, height), |root| {
-            let body = root.titled(&self.title, (FONT, TITLE_SIZE))?;
-            let (panels, legend) = body.split_vertically(self.panel_height());
-            let cols = panels.split_evenly((1, self.panels.len().max(1)));
-            for (panel, area) in self.panels.iter().zip(&cols) {
-                let (map, bar) = area.split_horizontally(PLOT_W + 80);
-                self.draw_map(panel, &map)?;
-                draw_bar(panel, &bar)?;
-            }
-            self.draw_legend(&legend)
-        })
+        super::to_svg(self)
     }
 
-    fn draw_map(&self, panel: &Panel, area: &SvgArea<'_>) -> Result<(), PlotError> {
+    fn draw_map<DB: DrawingBackend>(&self, i: usize, panel: &Panel, area: &DrawingArea<DB, Shift>, output: Output) -> Result<(), PlotError> {
         let g = self.grid;
         let max = panel.mass.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
         let mut chart = ChartBuilder::on(area)
@@ -149,11 +138,10 @@ impl PdfFigure {
             .y_label_formatter(&|v| number(*v))
             .draw()?;
         let (dx, dy) = (g.dx(), g.dy());
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(g.x_min, g.y_min), (g.x_max, g.y_max)],
-            level_colour(0).filled(),
-        )))?;
-        if panel.mass.len() == g.nx * g.ny {
+        // The SVG's placeholder for the embedded picture (see `rasters`).
+        let background = if output == Output::Svg { raster::marker(i) } else { level_colour(0) };
+        chart.draw_series(std::iter::once(Rectangle::new([(g.x_min, g.y_min), (g.x_max, g.y_max)], background.filled())))?;
+        if output == Output::Png && panel.mass.len() == g.nx * g.ny {
             chart.draw_series(runs(&panel.mass, g.nx, g.ny).into_iter().map(|(iy, a, b, l)| {
                 let y = g.y_min + iy as f64 * dy;
                 Rectangle::new(
@@ -182,7 +170,7 @@ impl PdfFigure {
 
     /// Links as white lines; a link up one way only gets an arrowhead at
     /// its receiving end.
-    fn draw_links(&self, chart: &mut MapChart<'_, '_>) -> Result<(), PlotError> {
+    fn draw_links<DB: DrawingBackend>(&self, chart: &mut MapChart<'_, DB>) -> Result<(), PlotError> {
         let g = self.grid;
         let scale = (g.x_max - g.x_min).max(g.y_max - g.y_min);
         let pos = |id: u16| self.robots.iter().find(|r| r.0 == id).map(|r| (r.1, r.2));
@@ -214,7 +202,7 @@ impl PdfFigure {
         Ok(())
     }
 
-    fn draw_legend(&self, area: &SvgArea<'_>) -> Result<(), PlotError> {
+    fn draw_legend<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let font = (FONT, TICK_SIZE).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
         let y = 14;
         let entries = [
@@ -236,8 +224,52 @@ impl PdfFigure {
     }
 }
 
+impl Draw for PdfFigure {
+    fn size(&self) -> (u32, u32) {
+        let panel_w = PLOT_W + 80 + BAR_W;
+        (panel_w * self.panels.len().max(1) as u32, 40 + self.panel_height() + LEGEND_H)
+    }
+
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, output: Output) -> Result<(), PlotError> {
+        let body = root.titled(&self.title, (FONT, TITLE_SIZE))?;
+        let (panels, legend) = body.split_vertically(self.panel_height());
+        let cols = panels.split_evenly((1, self.panels.len().max(1)));
+        for (i, (panel, area)) in self.panels.iter().zip(&cols).enumerate() {
+            let (map, bar) = area.split_horizontally(PLOT_W + 80);
+            self.draw_map(i, panel, &map, output)?;
+            draw_bar(panel, &bar)?;
+        }
+        self.draw_legend(&legend)
+    }
+
+    /// Each panel's heatmap as a PNG, a pixel per cell, the top row the
+    /// grid's last (`y_max`).
+    fn rasters(&self) -> Vec<Raster> {
+        let g = self.grid;
+        self.panels
+            .iter()
+            .enumerate()
+            .filter_map(|(i, panel)| {
+                let max = panel.mass.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+                let full = panel.mass.len() == g.nx * g.ny;
+                let mut rgb = Vec::with_capacity(g.nx * g.ny * 3);
+                for row in 0..g.ny {
+                    let iy = g.ny - 1 - row;
+                    for ix in 0..g.nx {
+                        let v = if full { panel.mass[iy * g.nx + ix] } else { 0.0 };
+                        let RGBColor(r, gr, b) = level_colour(level(v, max));
+                        rgb.extend([r, gr, b]);
+                    }
+                }
+                let png = raster::png_rgb(g.nx as u32, g.ny as u32, &rgb).ok()?;
+                Some(Raster { marker: raster::marker(i), png })
+            })
+            .collect()
+    }
+}
+
 /// The colour bar: the colour scale from 0 to the panel's max mass.
-fn draw_bar(panel: &Panel, area: &SvgArea<'_>) -> Result<(), PlotError> {
+fn draw_bar<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
     let max = panel.mass.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
     let top = if max > 0.0 { max } else { 1.0 };
     let mut chart = ChartBuilder::on(area)
@@ -306,5 +338,10 @@ mod tests {
             assert!(texts.iter().any(|s| s == t), "{t} in {texts:?}");
         }
         assert!(svg.contains("<polygon"), "the one-way link has an arrowhead");
+        // Heatmaps are pictures, not rectangles per cell.
+        assert_eq!(svg.matches("<image").count(), 2);
+        assert!(svg.contains("data:image/png;base64,"));
+        let png = crate::report::plots::to_png(&fig).unwrap();
+        assert!(png.starts_with(b"\x89PNG"));
     }
 }

@@ -1,9 +1,10 @@
 //! Which directed links were up when: a raster, step against link, a bar
 //! wherever the link was up (consecutive steps merged into one bar).
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{step_label, svg, PlotError, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
+use super::{step_label, Draw, Output, PlotError, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
 use record::topology::Row as LinkRow;
 
 const ROW_H: u32 = 16;
@@ -35,14 +36,29 @@ pub fn link_runs(links: &[LinkRow]) -> LinkRuns {
         .collect()
 }
 
-/// The SVG text: `steps` is the run's length, so steps with no link at all
-/// still show as empty columns.
+/// The raster of links up: `steps` is the run's length, so steps with no
+/// link at all still show as empty columns.
+pub struct TopologyFigure<'a> {
+    pub title: &'a str,
+    pub links: &'a [LinkRow],
+    pub steps: u32,
+}
+
+/// The SVG text.
 pub fn draw(title: &str, links: &[LinkRow], steps: u32) -> Result<String, PlotError> {
-    let runs = link_runs(links);
-    let n = runs.len().max(1);
-    let height = 150 + ROW_H * n as u32;
-    let last = steps.max(links.iter().map(|l| l.step).max().unwrap_or(1)).max(1);
-    svg((1000, height), |root| {
+    super::to_svg(&TopologyFigure { title, links, steps })
+}
+
+impl Draw for TopologyFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1000, 150 + ROW_H * link_runs(self.links).len().max(1) as u32)
+    }
+
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _output: Output) -> Result<(), PlotError> {
+        let (title, links, steps) = (self.title, self.links, self.steps);
+        let runs = link_runs(links);
+        let n = runs.len().max(1);
+        let last = steps.max(links.iter().map(|l| l.step).max().unwrap_or(1)).max(1);
         let body = root.titled(title, (FONT, TITLE_SIZE))?;
         let names: Vec<String> = runs.iter().map(|((a, b), _)| format!("{a}->{b}")).collect();
         // Row i from the top is link i: the first link is drawn highest.
@@ -59,6 +75,7 @@ pub fn draw(title: &str, links: &[LinkRow], steps: u32) -> Result<String, PlotEr
             .y_desc("directed link (from->to)")
             .axis_desc_style((FONT, LABEL_SIZE))
             .label_style((FONT, TICK_SIZE))
+            .x_labels(10)
             .x_label_formatter(&step_label)
             .y_labels(n + 1)
             .y_label_formatter(&|v| match v {
@@ -82,7 +99,7 @@ pub fn draw(title: &str, links: &[LinkRow], steps: u32) -> Result<String, PlotEr
             })
         }))?;
         Ok(())
-    })
+    }
 }
 
 #[cfg(test)]
