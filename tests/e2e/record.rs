@@ -41,7 +41,10 @@ fn check_full_record(name: &str, config_name: &str) {
     assert_eq!(header("truth.csv"), "step,target,x,y");
     assert_eq!(header("robots.csv"), "step,agent,x,y,theta");
     assert_eq!(header("topology.csv"), "step,from,to");
-    assert_eq!(header("measurements.csv"), "step,agent,target,detected,z1,z2");
+    // Columns are only ever added: the old ones first, in their order.
+    let measurements_header = header("measurements.csv");
+    assert!(measurements_header.starts_with("step,agent,target,detected,z1,z2"), "{measurements_header}");
+    assert!(measurements_header.split(',').any(|c| c == "sensor"), "{measurements_header}");
     let required = "step,agent,estimator,target,map_x,map_y,mean_x,mean_y,entropy,error,cb_pairs,cb_bytes,sent_bytes,recv_bytes";
     let estimates_header = header("estimates.csv");
     assert!(estimates_header.starts_with(required), "{estimates_header}");
@@ -84,6 +87,8 @@ fn check_full_record(name: &str, config_name: &str) {
     let (shape, _) = npy(&out.join("pdf/cf/a-1_t0_k50.npy"));
     assert_eq!(shape, [ny, nx]);
 
+    check_self_description(&out, &run_json);
+
     // Static scenario: every agent's final MAP cell is within two cells of
     // the true cell along each axis.
     let cell = |x: f64, y: f64| {
@@ -122,4 +127,44 @@ fn six_bearing_agents_localise_a_static_target() {
 #[test]
 fn heterogeneous_team_localises_a_static_target() {
     check_full_record("static_hetero", "ring6-static-hetero.toml");
+}
+
+/// The record describes itself (issue 17): `schema.json` gives every
+/// column of every CSV file present its unit and meaning, in the file's
+/// own order; each reading names its sensor's kind as `run.json` does;
+/// `pdf/grid.json` is the grid of the PDFs; `run.json` has the version
+/// and the commit.
+fn check_self_description(out: &std::path::Path, run_json: &serde_json::Value) {
+    let schema = json(&out.join("schema.json"));
+    for file in ["truth.csv", "robots.csv", "topology.csv", "measurements.csv", "estimates.csv"] {
+        let text = std::fs::read_to_string(out.join(file)).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let described = schema["files"][file]["columns"].as_array().unwrap_or_else(|| panic!("schema.json lacks {file}"));
+        let names: Vec<&str> = described.iter().map(|c| c["name"].as_str().unwrap()).collect();
+        assert_eq!(names, header, "{file}");
+        for c in described {
+            assert!(c["unit"].is_string() && !c["meaning"].as_str().unwrap().is_empty(), "{file}: {c}");
+        }
+    }
+    for file in ["run.json", "events.jsonl", "summary.json", "pdf/grid.json"] {
+        assert!(schema["files"][file].is_object(), "schema.json lacks {file}");
+    }
+    for m in measurements(out) {
+        let kind = run_json["agents"][usize::from(m.agent)]["sensor"]["kind"].as_str().unwrap();
+        assert_eq!(serde_json::to_value(m.sensor).unwrap(), kind, "{m:?}");
+    }
+    let grid = json(&out.join("pdf/grid.json"));
+    let g = &run_json["grid"];
+    for key in ["x_min", "x_max", "y_min", "y_max", "nx", "ny"] {
+        assert_eq!(grid[key], g[key], "{key}");
+    }
+    let (nx, ny) = (g["nx"].as_f64().unwrap(), g["ny"].as_f64().unwrap());
+    assert_eq!(grid["shape"], serde_json::json!([g["ny"], g["nx"]]));
+    assert_eq!(grid["origin"], serde_json::json!([g["x_min"], g["y_min"]]));
+    let dx = (g["x_max"].as_f64().unwrap() - g["x_min"].as_f64().unwrap()) / nx;
+    let dy = (g["y_max"].as_f64().unwrap() - g["y_min"].as_f64().unwrap()) / ny;
+    assert_eq!(grid["cell_size"], serde_json::json!([dx, dy]));
+    assert_eq!(run_json["version"], env!("CARGO_PKG_VERSION"));
+    let commit = run_json["commit"].as_str().unwrap();
+    assert!(commit == "unknown" || (commit.len() == 40 && commit.chars().all(|c| c.is_ascii_hexdigit())), "{commit}");
 }

@@ -27,7 +27,9 @@ fn check_svg(dir: &Path, file: &str, title: &str, axes: [&str; 2], legend: &[Str
     let t = texts(&path);
     assert!(t.iter().any(|s| s.starts_with(title)), "{file}: no title {title:?} in {t:?}");
     for axis in axes {
-        assert!(t.iter().any(|s| s == axis), "{file}: no axis text {axis:?} in {t:?}");
+        // A y axis over decades is logarithmic, and says so.
+        let log = format!("{axis} (log scale)");
+        assert!(t.iter().any(|s| *s == axis || *s == log), "{file}: no axis text {axis:?} in {t:?}");
     }
     for entry in legend {
         assert_eq!(t.iter().filter(|s| *s == entry).count(), 1, "{file}: legend entry {entry:?} in {t:?}");
@@ -51,15 +53,25 @@ fn report_draws_every_figure_of_a_two_estimator_run() {
     eprintln!("swarm report took {:.3} s", took.as_secs_f64());
     let dir = out.join("report");
 
-    // Legends: one entry per series. Error and entropy: every agent's
+    // Legends: one entry per series. Error and entropy: one per estimator
+    // (the mean over agents) and CF, and in *_agents.svg every agent's
     // estimator and CF; bytes: one per estimator; CB: max and mean per
     // estimator and the bound.
-    let per_agent: Vec<String> =
-        ESTIMATORS.iter().flat_map(|e| (0..AGENTS).map(move |a| format!("{e} {a}"))).chain(["CF".to_owned()]).collect();
-    assert_eq!(per_agent.len(), AGENTS * ESTIMATORS.len() + 1);
+    let per_estimator: Vec<String> = ESTIMATORS.iter().map(|e| e.to_string()).chain(["CF".to_owned()]).collect();
     for (file, title, y) in
         [("error.svg", "MAP estimate error", "MAP error [m]"), ("entropy.svg", "Entropy of each PDF", "entropy [nats]")]
     {
+        let t = check_svg(&dir, file, title, ["step", y], &per_estimator);
+        let legend_like = t.iter().filter(|s| per_estimator.contains(s)).count();
+        assert_eq!(legend_like, per_estimator.len(), "{file}: {t:?}");
+    }
+    let per_agent: Vec<String> =
+        ESTIMATORS.iter().flat_map(|e| (0..AGENTS).map(move |a| format!("{e} {a}"))).chain(["CF".to_owned()]).collect();
+    assert_eq!(per_agent.len(), AGENTS * ESTIMATORS.len() + 1);
+    for (file, title, y) in [
+        ("error_agents.svg", "MAP estimate error per agent", "MAP error [m]"),
+        ("entropy_agents.svg", "Entropy of each PDF per agent", "entropy [nats]"),
+    ] {
         let t = check_svg(&dir, file, title, ["step", y], &per_agent);
         let legend_like =
             t.iter().filter(|s| *s == "CF" || ESTIMATORS.iter().any(|e| s.starts_with(&format!("{e} ")))).count();
@@ -128,6 +140,82 @@ fn report_draws_every_figure_of_a_two_estimator_run() {
         assert!(md.contains(fact), "summary.md lacks {fact:?}:\n{md}");
     }
     assert!(!md.contains("## Planning"), "{md}");
+    check_figures_have_data_and_pngs(&dir);
+}
+
+/// Every SVG figure draws something (a curve, a raster, bars), heatmaps
+/// are embedded pictures rather than a rectangle per cell, and each has a
+/// PNG beside it that decodes to an image of the SVG's size.
+fn check_figures_have_data_and_pngs(dir: &Path) {
+    let mut svgs = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("svg") {
+            continue;
+        }
+        svgs += 1;
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let curves = doc.descendants().filter(|n| n.has_tag_name("polyline")).filter(|n| n.attribute("points").is_some_and(|p| p.split_whitespace().count() >= 2)).count();
+        let images = doc.descendants().filter(|n| n.has_tag_name("image")).count();
+        let rects = doc.descendants().filter(|n| n.has_tag_name("rect")).count();
+        if name.starts_with("pdf_") {
+            assert!(images >= 2, "{name}: the heatmaps are embedded pictures");
+            assert!(rects < 300, "{name}: {rects} rectangles, not a raster");
+            assert!(svg.len() < 400_000, "{name}: {} bytes", svg.len());
+        } else if name == "topology.svg" {
+            assert!(rects > 1, "{name}: no bars");
+        } else {
+            assert!(curves > 0, "{name}: no curve drawn");
+        }
+        let root = doc.root_element();
+        let (w, h): (u32, u32) = (root.attribute("width").unwrap().parse().unwrap(), root.attribute("height").unwrap().parse().unwrap());
+        let png = path.with_extension("png");
+        let file = std::fs::File::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        assert_eq!((info.width, info.height), (w, h), "{}", png.display());
+        // Not a blank page: more than a handful of colours.
+        let colours: std::collections::BTreeSet<&[u8]> = buf[..info.buffer_size()].chunks(3).collect();
+        assert!(colours.len() > 4, "{}: {} colours", png.display(), colours.len());
+    }
+    assert!(svgs >= 5, "{svgs} figures");
+}
+
+#[test]
+fn report_marks_events_and_leaves_out_what_has_no_data() {
+    // Scheduled link-down, partition and kill: marked on the curves.
+    let out = out_dir("report-scheduled");
+    run_cfg(&repo().join("tests/e2e/configs/scheduled-ring6.toml"), &out, &["--steps", "25"]);
+    let output = swarm(&["report", out.to_str().unwrap()]).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let t = texts(&out.join("report/error.svg"));
+    for label in ["link-down", "partition", "kill"] {
+        assert!(t.iter().any(|s| s.starts_with(label)), "error.svg: no {label} mark in {t:?}");
+    }
+    check_figures_have_data_and_pngs(&out.join("report"));
+
+    // One robot: no links, so no bytes or topology figure (and no empty one).
+    let solo = out_dir("report-solo");
+    run_cfg(&repo().join("tests/e2e/configs/solo.toml"), &solo, &[]);
+    let output = swarm(&["report", solo.to_str().unwrap()]).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let dir = solo.join("report");
+    for file in ["bytes.svg", "bytes.png", "topology.svg", "topology.png"] {
+        assert!(!dir.join(file).exists(), "{file} drawn for one robot");
+    }
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(md.contains("`bytes.svg`: no agent had a link up") && md.contains("`topology.svg`"), "{md}");
+    check_figures_have_data_and_pngs(&dir);
+}
+
+fn run_cfg(cfg: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec!["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let output = swarm(&args).output().unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
 }
 
 fn strings(v: &[&str]) -> Vec<String> {
