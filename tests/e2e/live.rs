@@ -142,6 +142,14 @@ impl Browser {
         assert!(v.is_null(), "click on {css}: {v}");
     }
 
+    /// The page's element `id` is the same node from frame to frame (the
+    /// page updates it in place), so what was found stays clickable.
+    fn same_node(&self, css: &str) -> bool {
+        let (a, b) = (self.find(css), self.find(css));
+        std::thread::sleep(Duration::from_millis(500));
+        a.is_some() && a == b && self.find(css) == a
+    }
+
     fn step(&self) -> u32 {
         self.text("#step").trim().parse().unwrap_or(0)
     }
@@ -165,7 +173,7 @@ fn live_page_in_chromium_shows_the_run_and_toggles_a_link() {
     let base = out_dir("live");
     let out = base.join("run");
     let cfg = crate::tools::tools_config();
-    let mut run = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--steps", "80", "--rate", "5", "--live"])
+    let mut run = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--steps", "400", "--rate", "5", "--live"])
         .env("SWARM_RUNS_DIR", base.join("registry"))
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -185,39 +193,45 @@ fn live_page_in_chromium_shows_the_run_and_toggles_a_link() {
 
     let browser = Browser::start(&base.join("chromium-profile"));
     browser.call("POST", "/url", Some(json!({ "url": url })));
-    wait_for("the page to show a step", Duration::from_secs(30), || browser.step() > 0);
+    wait_for("the page to show a step", Duration::from_secs(90), || browser.step() > 0);
     let first = browser.step();
     wait_for("the step to advance on the page", Duration::from_secs(30), || browser.step() > first);
     assert_eq!(browser.count("g.robot"), 3, "every robot drawn");
     assert_eq!(browser.count("path.target"), 1);
     assert_eq!(browser.attr("#link-0-1", "class"), "link up");
     assert!(browser.attr("#posterior", "href").starts_with("data:image/png"), "a posterior is drawn");
+    assert!(browser.same_node("#hit-0-1") && browser.same_node("g.robot"), "links and robots kept across frames");
 
     // Down: the reply the page shows names the step it takes effect at.
     browser.click("#hit-0-1");
-    wait_for("the reply", Duration::from_secs(20), || browser.text("#reply").contains("link-down"));
+    wait_for("the reply", Duration::from_secs(60), || browser.text("#reply").contains("link-down"));
     let reply = browser.text("#reply");
     assert!(reply.starts_with("link-down: accepted, takes effect at step "), "{reply}");
     let down = effective_step(&reply);
-    wait_for("the link drawn down", Duration::from_secs(20), || browser.attr("#link-0-1", "class") == "link down");
+    wait_for("the link drawn down", Duration::from_secs(60), || browser.attr("#link-0-1", "class") == "link down");
     // A refusal, as swarm ctl gets it: agent 0 is running.
     browser.click("#restart");
-    wait_for("the refusal", Duration::from_secs(20), || browser.text("#reply").contains("restart refused"));
+    wait_for("the refusal", Duration::from_secs(60), || browser.text("#reply").contains("restart refused"));
     assert_eq!(browser.attr("#reply", "class"), "refused");
     // Up again.
-    wait_for("a step past the link-down", Duration::from_secs(20), || browser.step() > down + 1);
+    wait_for("a step past the link-down", Duration::from_secs(60), || browser.step() > down + 1);
     browser.click("#hit-0-1");
-    wait_for("the reply", Duration::from_secs(20), || browser.text("#reply").contains("link-up"));
+    wait_for("the reply", Duration::from_secs(60), || browser.text("#reply").contains("link-up"));
     let up = effective_step(&browser.text("#reply"));
-    wait_for("the link drawn up", Duration::from_secs(20), || browser.attr("#link-0-1", "class") == "link up");
+    wait_for("the link drawn up", Duration::from_secs(60), || browser.attr("#link-0-1", "class") == "link up");
     let shot = browser.call("GET", "/screenshot", None);
     let png = orchestrator::export::foxglove::unbase64(shot.as_str().unwrap()).unwrap();
     assert!(png.starts_with(b"\x89PNG"));
     std::fs::write(base.with_file_name("live.png"), png).unwrap();
     drop(browser);
 
+    // Long enough for a loaded machine; stopped once seen (SIGTERM: the
+    // record is closed as on Ctrl-C, and swarm says it stopped early).
+    // SAFETY: kill(2) on the child's own pid.
+    unsafe { libc::kill(run.id() as i32, libc::SIGTERM) };
     let status = run.wait().unwrap();
-    assert!(status.success(), "swarm run: {status}");
+    assert_eq!(status.code(), Some(3), "swarm run: {status}");
+    assert_eq!(json(&out.join("summary.json"))["stopped_early"], true);
     let events = events(&out);
     let control = |action: &str| events.iter().find(|e| e["event"] == "control" && e["action"] == action).cloned();
     let d = control("link-down").expect("a link-down event");
@@ -239,5 +253,6 @@ fn live_page_in_chromium_shows_the_run_and_toggles_a_link() {
     assert!(pair.iter().all(|l| has(up).contains(l)), "up again at step {up}");
     // The record holds only the PDFs it was asked for, live view or not.
     let steps: std::collections::BTreeSet<u32> = RecordDir::new(&out).pdfs().unwrap().keys().map(|k| k.2).collect();
-    assert!(steps.iter().all(|s| [1, 10, 30, 80].contains(s)), "{steps:?}");
+    let last = json(&out.join("summary.json"))["steps_completed"].as_u64().unwrap() as u32;
+    assert!(steps.iter().all(|s| [1, 10, 30, last].contains(s)), "{steps:?}");
 }

@@ -1,9 +1,9 @@
 //! Curves against the step: MAP error, entropy, bytes per link, CB size.
 //! Each curve may be a mean (over agents, over trials), drawn with a band
 //! of one standard deviation either side when more than one sample is
-//! behind it. The y axis is logarithmic when the values span more than
-//! two decades (a step-1 spike of 50 m over errors of 0.5 m, CbDF's bytes
-//! beside LIFO's); events (kills, partitions, ...) are vertical marks,
+//! behind it. The y axis is logarithmic when the positive values span
+//! more than a factor [`LOG_SPAN`] (a step-1 spike of 50 m over errors of
+//! 0.5 m, CbDF's bytes beside LIFO's); events (kills, partitions, ...) are vertical marks,
 //! their labels staggered so that none overlaps another.
 
 use plotters::coord::Shift;
