@@ -136,10 +136,21 @@ impl Browser {
             .unwrap_or_default()
     }
 
+    /// Clicks `css`. A moving robot's link can cross another's for a
+    /// while; the driver then refuses the click (nothing is clicked) and
+    /// it is tried again once they have moved apart.
     fn click(&self, css: &str) {
-        let e = self.find(css).unwrap_or_else(|| panic!("no {css} on the page"));
-        let v = self.call("POST", &format!("/element/{e}/click"), Some(json!({})));
-        assert!(v.is_null(), "click on {css}: {v}");
+        let start = std::time::Instant::now();
+        loop {
+            let e = self.find(css).unwrap_or_else(|| panic!("no {css} on the page"));
+            let v = self.call("POST", &format!("/element/{e}/click"), Some(json!({})));
+            if v.is_null() {
+                return;
+            }
+            let intercepted = v["error"] == "element click intercepted";
+            assert!(intercepted && start.elapsed() < Duration::from_secs(30), "click on {css}: {v}");
+            std::thread::sleep(Duration::from_millis(200));
+        }
     }
 
     /// The page's element `id` is the same node from frame to frame (the
