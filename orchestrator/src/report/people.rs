@@ -143,6 +143,7 @@ pub fn distance_chart(dir: &Path, title: String) -> Option<super::plots::lines::
             line("safe distance", super::plots::CF_COLOUR, true, curve(vec![safe; steps.len()])),
         ],
         hline: Some(HLine { label: "comfort distance".into(), value: comfort }),
+        markers: Vec::new(),
     })
 }
 

@@ -43,12 +43,12 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
     let mut fig = trajectories(first, plans, &steps, format!("Trajectories: {name}{trial}"));
     fig.targets.extend(super::people::person_tracks(&first.dir, &steps));
     let at = steps.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
-    w.svg(
-        "trajectories.svg",
+    w.figure(
+        "trajectories",
         &format!(
             "the field with the obstacles, each robot's and target's path, and at steps {at} the sensing domains and planned paths"
         ),
-        fig.draw(),
+        &fig,
     )?;
 
     let all: Vec<&Plans> = records.iter().filter_map(|r| r.plans.as_ref()).collect();
@@ -61,8 +61,9 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
             y_desc: "tr(P) [m^2]".into(),
             lines: robot_lines(&trace, &colours),
             hline: None,
+            markers: super::event_markers(first),
         };
-        w.svg("trace_p.svg", "tr(P) of each tracking robot's Kalman filter against the step", chart.draw())?;
+        w.figure("trace_p", "tr(P) of each tracking robot's Kalman filter against the step", &chart)?;
     }
     let clearance = metrics::average(&all.iter().map(|p| plan_facts::clearance(p)).collect::<Vec<_>>());
     if !clearance.is_empty() {
@@ -73,15 +74,16 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
             y_desc: "clearance [m]".into(),
             lines: robot_lines(&clearance, &colours),
             hline: safe.map(|value| HLine { label: "safe distance".into(), value }),
+            markers: super::event_markers(first),
         };
-        w.svg(
-            "clearance.svg",
+        w.figure(
+            "clearance",
             "each planned robot's distance to the nearest obstacle boundary, against the safe distance",
-            chart.draw(),
+            &chart,
         )?;
     }
     if let Some(chart) = super::people::distance_chart(&first.dir, format!("Distance to the person: {name}{trial}")) {
-        w.svg("follow_distance.svg", "the follower's distance to the person against the comfort and safe distances (Fig. 5.10)", chart.draw())?;
+        w.figure("follow_distance", "the follower's distance to the person against the comfort and safe distances (Fig. 5.10)", &chart)?;
     }
     Ok(())
 }
