@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::geom::P2;
+use crate::inference::GoalBelief;
 use crate::layout::{Layout, TaskKind};
 use crate::person::{Person, PersonModel};
 use crate::robot::{PlanChange, Robot, RobotConfig};
@@ -104,21 +105,7 @@ pub fn run(
             }
         }
         if cfg.trace {
-            let belief = bot
-                .belief
-                .goals
-                .iter()
-                .copied()
-                .zip(bot.belief.probabilities())
-                .collect();
-            trace.push(StepTrace {
-                step,
-                person: person.at,
-                robot: rpos,
-                person_goal: person.goal,
-                robot_goal: target,
-                belief,
-            });
+            trace.push(snapshot(step, &person, rpos, target, &bot.belief));
         }
         let waits = person.goal.is_some_and(|g| {
             layout.tasks[g].kind == TaskKind::Joint && person.at == layout.tasks[g].at
@@ -147,21 +134,7 @@ pub fn run(
         }
     }
     if cfg.trace {
-        let belief = bot
-            .belief
-            .goals
-            .iter()
-            .copied()
-            .zip(bot.belief.probabilities())
-            .collect();
-        trace.push(StepTrace {
-            step,
-            person: person.at,
-            robot: rpos,
-            person_goal: person.goal,
-            robot_goal: None,
-            belief,
-        });
+        trace.push(snapshot(step, &person, rpos, None, &bot.belief));
     }
     let last = tasks
         .done
@@ -184,4 +157,10 @@ pub fn run(
         done: tasks.done,
         trace,
     }
+}
+
+/// One step of the trace: both positions, both goals and the belief.
+fn snapshot(step: u32, person: &Person, robot: P2, robot_goal: Option<usize>, belief: &GoalBelief) -> StepTrace {
+    let belief = belief.goals.iter().copied().zip(belief.probabilities()).collect();
+    StepTrace { step, person: person.at, robot, person_goal: person.goal, robot_goal, belief }
 }
