@@ -10,14 +10,20 @@
 //! costs no addition at all. A set that is not a superset of the kept one
 //! (never in FIFO or LIFO, whose sets per time only grow) is summed anew.
 //!
-//! Bounded: at most [`DEFAULT_BYTES`] per target (two arrays per time:
-//! 160 KB for 100 x 100 cells, 4 MB for 500 x 500). When a new sum does
+//! A sum holds the maps only over the cells some replay's prior held (per
+//! row, the columns from its first to its last cell with mass): the others
+//! cannot hold the posterior. A later prior that holds more of a row
+//! extends that row, with every pair's map.
+//!
+//! Bounded: at most [`DEFAULT_BYTES`] per target (two arrays per time and
+//! a column range per row: 162 KB for 100 x 100 cells, 4 MB for 500 x 500). When a new sum does
 //! not fit, the oldest times go first: a replay never goes back before the
 //! stored time, so they are the first no longer needed. Over the bound
 //! nothing changes but time: an evicted sum is made again, to the same
 //! bits.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 
 use protocol::sensor::{Reading, SensorModel, SensorSpec};
 use protocol::{Pose, Step};
@@ -64,13 +70,22 @@ impl ObservationKey {
 /// Sums by time, within a byte bound.
 #[derive(Debug, Default)]
 pub(crate) struct MapCache {
-    sums: BTreeMap<Step, (Vec<ObservationKey>, LogSum)>,
+    sums: BTreeMap<Step, Held>,
     limit: usize,
 }
 
-/// Bytes of one sum of `cells` cells.
-pub(crate) fn sum_bytes(cells: usize) -> usize {
-    2 * cells * std::mem::size_of::<f64>()
+/// A time's sum: the maps of `keys`, over the columns `done[iy]` of each
+/// row `iy` (elsewhere the sum is 0 and means nothing).
+#[derive(Debug)]
+struct Held {
+    keys: Vec<ObservationKey>,
+    sum: LogSum,
+    done: Vec<Range<usize>>,
+}
+
+/// Bytes of one sum of `cells` cells in `rows` rows.
+pub(crate) fn sum_bytes(cells: usize, rows: usize) -> usize {
+    2 * cells * std::mem::size_of::<f64>() + rows * std::mem::size_of::<Range<usize>>()
 }
 
 impl MapCache {
@@ -80,35 +95,77 @@ impl MapCache {
 
     /// Sums held, and their bytes.
     pub(crate) fn size(&self) -> (usize, usize) {
-        (self.sums.len(), self.sums.values().map(|(_, s)| sum_bytes(s.cells())).sum())
+        let bytes = self.sums.values().map(|h| sum_bytes(h.sum.cells(), h.done.len())).sum();
+        (self.sums.len(), bytes)
     }
 
     /// The sum of the maps of the observations with `keys` (sorted) fused
-    /// at `time`; `fill(i, sum)` adds the map of observation `i` to `sum`,
-    /// for those not in it yet. The one sum asked for is always held,
+    /// at `time`, over at least the columns `need[iy]` of each row `iy`;
+    /// `fill(i, iy, cols, sum)` adds the map of observation `i` there, for
+    /// the parts not in the sum yet. The one sum asked for is always held,
     /// whatever the bound.
     pub(crate) fn sum(
         &mut self,
         time: Step,
         keys: &[ObservationKey],
         cells: usize,
-        mut fill: impl FnMut(usize, &mut LogSum),
+        need: &[Range<usize>],
+        fill: impl FnMut(usize, usize, Range<usize>, &mut LogSum),
     ) -> &LogSum {
-        let (held, mut sum) = match self.sums.remove(&time) {
-            Some((held, sum)) if sum.cells() == cells && is_subset(&held, keys) => (held, sum),
-            _ => (Vec::new(), LogSum::zeros(cells)),
+        let rows = need.len();
+        let fresh = || (Vec::new(), LogSum::zeros(cells), vec![0..0; rows]);
+        let (held, mut sum, mut done) = match self.sums.remove(&time) {
+            Some(h) if h.sum.cells() == cells && h.done.len() == rows && is_subset(&h.keys, keys) => {
+                (h.keys, h.sum, h.done)
+            }
+            _ => fresh(),
         };
         // keys minus held, as multisets (a reading repeated is one more term).
         let mut was_held = held.iter().peekable();
         let missing: Vec<usize> =
             (0..keys.len()).filter(|&i| was_held.next_if(|k| **k == keys[i]).is_none()).collect();
-        for i in missing {
-            fill(i, &mut sum);
-        }
-        while !self.sums.is_empty() && self.size().1 + sum_bytes(cells) > self.limit {
+        extend(&mut sum, &mut done, keys.len(), &missing, need, fill);
+        while !self.sums.is_empty() && self.size().1 + sum_bytes(cells, rows) > self.limit {
             self.sums.pop_first();
         }
-        &self.sums.entry(time).or_insert((keys.to_vec(), sum)).1
+        &self.sums.entry(time).or_insert(Held { keys: keys.to_vec(), sum, done }).sum
+    }
+}
+
+/// Brings `sum`, which holds the maps of all `n` observations but those in
+/// `missing` over the columns `done[iy]` of each row, to all `n` over at
+/// least `need[iy]`: the missing ones over what is done, then every one
+/// over what `need` adds (`done` grows to the hull of both). The sum is
+/// exact, so the order of the parts changes no bit.
+pub(crate) fn extend(
+    sum: &mut LogSum,
+    done: &mut [Range<usize>],
+    n: usize,
+    missing: &[usize],
+    need: &[Range<usize>],
+    mut fill: impl FnMut(usize, usize, Range<usize>, &mut LogSum),
+) {
+    for (iy, (done, need)) in done.iter_mut().zip(need).enumerate() {
+        if !done.is_empty() {
+            missing.iter().for_each(|&i| fill(i, iy, done.clone(), sum));
+        }
+        if need.is_empty() || (done.start <= need.start && need.end <= done.end) {
+            continue;
+        }
+        let hull = if done.is_empty() {
+            need.clone()
+        } else {
+            done.start.min(need.start)..done.end.max(need.end)
+        };
+        for i in 0..n {
+            if done.is_empty() {
+                fill(i, iy, hull.clone(), sum);
+            } else {
+                fill(i, iy, hull.start..done.start, sum);
+                fill(i, iy, done.end..hull.end, sum);
+            }
+        }
+        *done = hull;
     }
 }
 

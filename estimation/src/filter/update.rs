@@ -6,6 +6,7 @@
 //! the evidence is actually contradictory.
 
 use std::cell::RefCell;
+use std::ops::Range;
 
 use protocol::sensor::{Reading, SensorSpec};
 use protocol::{Pose, Step};
@@ -13,12 +14,12 @@ use protocol::{Pose, Step};
 use super::error::Divergence;
 use super::grid::Grid;
 use super::log_sum::{LogSum, MAX_TERMS};
-use super::map_cache::{MapCache, ObservationKey};
+use super::map_cache::{extend, MapCache, ObservationKey};
 use super::pdf::{total, zero_negligible_total, Pdf};
 use wide::f64x4;
 
 use crate::fastmath::{exp_nonpositive_x4, EXP_FLOOR};
-use crate::sensor::log_likelihood_rows;
+use crate::sensor::LikelihoodRows;
 
 /// One reading with what is needed to score it: the sensor that made it
 /// (the robot's own or a peer's) and the pose it was made from.
@@ -68,22 +69,48 @@ pub(crate) fn update_cached(
     keyed.sort_unstable_by_key(|(k, _)| *k);
     let cells = grid.cells();
     let nx = grid.nx();
-    let add = |i: usize, sum: &mut LogSum| {
+    // Only the cells the prior holds can hold the posterior: the maps are
+    // made there alone (each reading's set up once, on first use).
+    let need = alive_spans(pdf.as_slice(), nx);
+    let mut maps: Vec<Option<LikelihoodRows<'_>>> = keyed.iter().map(|_| None).collect();
+    let add = |i: usize, iy: usize, cols: Range<usize>, sum: &mut LogSum| {
+        if cols.is_empty() {
+            return;
+        }
         let o = keyed[i].1;
-        log_likelihood_rows(grid, o.spec, o.pose, &o.reading, |iy, row| sum.add_at(iy * nx, row));
+        let map = maps[i].get_or_insert_with(|| LikelihoodRows::new(grid, o.spec, o.pose, &o.reading));
+        sum.add_at(iy * nx + cols.start, map.row(iy, cols));
     };
     let keys: Vec<ObservationKey> = keyed.iter().map(|(k, _)| *k).collect();
     match cache.as_mut() {
         // Past MAX_TERMS a sum may round: sum afresh in the canonical order.
         Some((cache, time)) if keys.len() <= MAX_TERMS => {
-            posterior(pdf, cache.sum(*time, &keys, cells, add))
+            posterior(pdf, cache.sum(*time, &keys, cells, &need, add), &need)
         }
         _ => {
             let mut sum = LogSum::zeros(cells);
-            (0..keys.len()).for_each(|i| add(i, &mut sum));
-            posterior(pdf, &sum)
+            extend(&mut sum, &mut vec![0..0; need.len()], keys.len(), &[], &need, add);
+            posterior(pdf, &sum, &need)
         }
     }
+}
+
+/// Per row, the columns from its first to its last alive cell (mass > 0;
+/// empty if none): outside them the posterior is 0 whatever the maps.
+fn alive_spans(prior: &[f64], nx: usize) -> Vec<Range<usize>> {
+    let alive = |p: &f64| *p > 0.0;
+    prior
+        .chunks_exact(nx)
+        .map(|row| match (row.iter().position(alive), row.iter().rposition(alive)) {
+            (Some(first), Some(last)) => first..last + 1,
+            _ => 0..0,
+        })
+        .collect()
+}
+
+/// The cells of `spans` (per row of `nx`) as ranges of the whole grid.
+fn span_cells(spans: &[Range<usize>], nx: usize) -> impl Iterator<Item = Range<usize>> + '_ {
+    spans.iter().enumerate().map(move |(iy, s)| iy * nx + s.start..iy * nx + s.end)
 }
 
 /// Below this total the fast product may have lost precision to
@@ -91,11 +118,11 @@ pub(crate) fn update_cached(
 const MIN_FAST_TOTAL: f64 = 1e-200;
 
 /// Four cells' prior, log-likelihood sum and whether they are alive
-/// (prior > 0, false for NaN), from `start`; the lanes past the end of a
-/// short last chunk are dead.
+/// (prior > 0, false for NaN), from `start`; the lanes at or past `end`
+/// are dead.
 #[inline(always)]
-fn lanes(prior: &[f64], hi: &[f64], lo: &[f64], start: usize) -> (f64x4, f64x4, f64x4) {
-    let n = (prior.len() - start).min(4);
+fn lanes(prior: &[f64], hi: &[f64], lo: &[f64], start: usize, end: usize) -> (f64x4, f64x4, f64x4) {
+    let n = (end - start).min(4);
     let (mut p, mut v) = ([0.0; 4], [f64::NEG_INFINITY; 4]);
     for j in 0..n {
         p[j] = prior[start + j];
@@ -105,14 +132,18 @@ fn lanes(prior: &[f64], hi: &[f64], lo: &[f64], start: usize) -> (f64x4, f64x4, 
     (p, f64x4::new(v), p.simd_gt(f64x4::ZERO))
 }
 
-/// The largest sum over the alive cells (`-inf` if none is).
-fn alive_max(prior: &[f64], sum: &LogSum) -> f64 {
+/// The largest sum over the alive cells (`-inf` if none is), all of
+/// which are in `spans`.
+fn alive_max(prior: &[f64], sum: &LogSum, spans: &[Range<usize>]) -> f64 {
     let (hi, lo) = sum.parts();
+    let nx = prior.len() / spans.len().max(1);
     let mut best = f64x4::splat(f64::NEG_INFINITY);
-    for start in (0..prior.len()).step_by(4) {
-        let (_, v, alive) = lanes(prior, hi, lo, start);
-        // The sums are never NaN (LogSum maps NaN terms to -inf).
-        best = best.max(alive.bitselect(v, f64x4::splat(f64::NEG_INFINITY)));
+    for cells in span_cells(spans, nx) {
+        for start in cells.clone().step_by(4) {
+            let (_, v, alive) = lanes(prior, hi, lo, start, cells.end);
+            // The sums are never NaN (LogSum maps NaN terms to -inf).
+            best = best.max(alive.bitselect(v, f64x4::splat(f64::NEG_INFINITY)));
+        }
     }
     best.to_array().into_iter().fold(f64::NEG_INFINITY, f64::max)
 }
@@ -120,20 +151,24 @@ fn alive_max(prior: &[f64], sum: &LogSum) -> f64 {
 /// `p exp(sum - max)` per cell into `out`, four cells at a time; 0 where
 /// the cell is dead, and where it is more than `-EXP_FLOOR` below the best
 /// (`exp` is 0 there), without its `exp` when all four are.
-fn fast_product(prior: &[f64], sum: &LogSum, max: f64, out: &mut Vec<f64>) {
+fn fast_product(prior: &[f64], sum: &LogSum, max: f64, spans: &[Range<usize>], out: &mut Vec<f64>) {
     let (hi, lo) = sum.parts();
     let splat = f64x4::splat;
     let floor = splat(max + EXP_FLOOR);
+    let nx = prior.len() / spans.len().max(1);
     out.clear();
     out.resize(prior.len(), 0.0);
-    for (i, chunk) in out.chunks_mut(4).enumerate() {
-        let (p, v, alive) = lanes(prior, hi, lo, 4 * i);
-        let live = alive & v.simd_gt(floor);
-        if live.any() {
-            // exp of -inf is 0 (below the floor), so dead lanes give 0.
-            let e = exp_nonpositive_x4(live.bitselect(v - splat(max), splat(f64::NEG_INFINITY)));
-            let m = live.bitselect(p * e, f64x4::ZERO).to_array();
-            chunk.copy_from_slice(&m[..chunk.len()]);
+    for cells in span_cells(spans, nx) {
+        for start in cells.clone().step_by(4) {
+            let (p, v, alive) = lanes(prior, hi, lo, start, cells.end);
+            let live = alive & v.simd_gt(floor);
+            if live.any() {
+                // exp of -inf is 0 (below the floor), so dead lanes give 0.
+                let e = exp_nonpositive_x4(live.bitselect(v - splat(max), splat(f64::NEG_INFINITY)));
+                let m = live.bitselect(p * e, f64x4::ZERO).to_array();
+                let end = (start + 4).min(cells.end);
+                out[start..end].copy_from_slice(&m[..end - start]);
+            }
         }
     }
 }
@@ -152,17 +187,25 @@ thread_local! {
 /// only loses precision where the prior itself is below ~1e-200 of its
 /// best cell; the total says when, and the exact form
 /// `exp(ln p + sum - max)` then takes over.
-fn posterior(pdf: &mut Pdf, sum: &LogSum) -> Result<(), Divergence> {
-    let max = alive_max(pdf.as_slice(), sum);
+///
+/// `sum` need only hold the cells of `spans`, the prior's alive cells.
+fn posterior(pdf: &mut Pdf, sum: &LogSum, spans: &[Range<usize>]) -> Result<(), Divergence> {
+    let max = alive_max(pdf.as_slice(), sum, spans);
     if max == f64::NEG_INFINITY {
         return Err(Divergence::NoConsistentCell);
     }
-    MASSES.with(|masses| product(pdf, sum, max, &mut masses.borrow_mut()))
+    MASSES.with(|masses| product(pdf, sum, max, spans, &mut masses.borrow_mut()))
 }
 
-fn product(pdf: &mut Pdf, sum: &LogSum, max: f64, masses: &mut Vec<f64>) -> Result<(), Divergence> {
+fn product(
+    pdf: &mut Pdf,
+    sum: &LogSum,
+    max: f64,
+    spans: &[Range<usize>],
+    masses: &mut Vec<f64>,
+) -> Result<(), Divergence> {
     let alive = |p: f64| p > 0.0; // false for NaN as well as for 0
-    fast_product(pdf.as_slice(), sum, max, masses);
+    fast_product(pdf.as_slice(), sum, max, spans, masses);
     let mut mass = total(masses);
     if !(mass > MIN_FAST_TOTAL && mass.is_finite()) {
         let log_post = pdf.as_slice().iter().zip(sum.values()).map(|(&p, l)| {
@@ -351,6 +394,8 @@ mod tests {
 mod cache_tests {
     use super::*;
     use crate::filter::map_cache::sum_bytes;
+    use crate::sensor::log_likelihood_rows;
+    use proptest::prelude::*;
     use protocol::sensor::{SensorDomain, SensorModel};
     use protocol::GridSpec;
 
@@ -383,7 +428,7 @@ mod cache_tests {
     fn cached_updates_are_the_uncached_ones_bit_for_bit_within_the_bound() {
         let (g, s) = (cache_grid(), specs());
         let cells = g.cells();
-        for limit in [0, 3 * sum_bytes(cells), super::super::map_cache::DEFAULT_BYTES] {
+        for limit in [0, 3 * sum_bytes(cells, g.ny()), super::super::map_cache::DEFAULT_BYTES] {
             let mut cache = MapCache::new(limit);
             for k in 1..=8u32 {
                 for t in 1..=k {
@@ -400,8 +445,66 @@ mod cache_tests {
                         |p: &Pdf| p.as_slice().iter().map(|m| m.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&cached), bits(&plain), "limit {limit}, step {k}, time {t}");
                     let (_, bytes) = cache.size();
-                    assert!(bytes <= limit.max(sum_bytes(cells)), "{bytes} > {limit}");
+                    assert!(bytes <= limit.max(sum_bytes(cells, g.ny())), "{bytes} > {limit}");
                 }
+            }
+        }
+    }
+
+    /// The update as it was before the maps were cut to the prior's
+    /// cells: every map over the whole grid.
+    fn whole_grid(pdf: &mut Pdf, g: &Grid, set: &[Observation<'_>]) -> Result<(), Divergence> {
+        let mut sum = LogSum::zeros(g.cells());
+        for o in set {
+            log_likelihood_rows(g, o.spec, o.pose, &o.reading, |iy, row| {
+                sum.add_at(iy * g.nx(), row)
+            });
+        }
+        posterior(pdf, &sum, &vec![0..g.nx(); g.ny()])
+    }
+
+    /// A prior held on a disc (with holes of exact zeros), as a localised
+    /// PDF is after some steps.
+    fn disc(g: &Grid, cx: f64, cy: f64, r: f64, holes: u64) -> Pdf {
+        let w = g
+            .centers()
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let inside = (c.x - cx).hypot(c.y - cy) <= r && (i as u64 * 7919 + holes) % 5 != 0;
+                if inside {
+                    1.0 + (i % 13) as f64
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Pdf::from_weights(g, w).expect("the disc holds a cell")
+    }
+
+    proptest! {
+        /// Replays with a different localised prior each time (so the
+        /// cached sums are extended row by row), against the whole-grid
+        /// update: the same bits, cached or not.
+        #[test]
+        fn maps_over_the_priors_cells_give_the_whole_grids_bits(
+            discs in prop::collection::vec((2.0..18.0, 1.0..9.0, 1.5..8.0, 0u64..5), 1..12),
+        ) {
+            let (g, s) = (cache_grid(), specs());
+            let mut cache = MapCache::new(super::super::map_cache::DEFAULT_BYTES);
+            let bits = |p: &Pdf| p.as_slice().iter().map(|m| m.to_bits()).collect::<Vec<_>>();
+            for (k, &(cx, cy, r, holes)) in discs.iter().enumerate() {
+                let t = (k % 3) as Step;
+                let set: Vec<Observation<'_>> = (0..=k % 5).map(|j| obs(&s, j, t)).collect();
+                let prior = disc(&g, cx, cy, r, holes);
+                let (mut cached, mut plain, mut whole) = (prior.clone(), prior.clone(), prior);
+                let a = update_cached(&mut cached, &g, &set, Some((&mut cache, t)));
+                let b = update(&mut plain, &g, &set);
+                let c = whole_grid(&mut whole, &g, &set);
+                prop_assert_eq!(a, c);
+                prop_assert_eq!(b, c);
+                prop_assert_eq!(bits(&cached), bits(&whole));
+                prop_assert_eq!(bits(&plain), bits(&whole));
             }
         }
     }

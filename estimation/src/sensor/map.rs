@@ -17,6 +17,7 @@
 //! [`log_likelihood`]: super::log_likelihood
 
 use std::f64::consts::{PI, TAU};
+use std::ops::Range;
 
 use protocol::sensor::{Reading, SensorModel, SensorSpec};
 use protocol::Pose;
@@ -56,41 +57,75 @@ pub fn log_likelihood_rows(
     reading: &Reading,
     mut each: impl FnMut(usize, &[f64]),
 ) {
-    let (nx, ny) = (grid.nx(), grid.ny());
-    let centers = grid.centers();
-    let xs: Vec<f64> = centers[..nx].iter().map(|c| c.x - pose.x).collect();
-    let domain = Domain::new(spec, pose);
-    let p_detect = spec.domain.p_detect;
-    let model = Model::new(spec.model, reading, p_detect);
-    let mut inside = vec![true; nx];
-    let mut buffer = vec![0.0; nx];
-    for iy in 0..ny {
-        let row = &mut buffer[..];
+    let mut rows = LikelihoodRows::new(grid, spec, pose, reading);
+    for iy in 0..grid.ny() {
+        each(iy, rows.row(iy, 0..grid.nx()));
+    }
+}
+
+/// One reading's map, any part of any row on demand: what a filter needs
+/// where only the cells its prior holds matter. A cell's value does not
+/// depend on which part of its row is asked for.
+pub struct LikelihoodRows<'g> {
+    grid: &'g Grid,
+    /// Cell centres' x offsets from the robot, one per column.
+    xs: Vec<f64>,
+    pose: Pose,
+    domain: Domain,
+    model: Model,
+    inside: Vec<bool>,
+    buffer: Vec<f64>,
+}
+
+impl<'g> LikelihoodRows<'g> {
+    pub fn new(grid: &'g Grid, spec: &SensorSpec, pose: Pose, reading: &Reading) -> Self {
+        let nx = grid.nx();
+        LikelihoodRows {
+            grid,
+            xs: grid.centers()[..nx].iter().map(|c| c.x - pose.x).collect(),
+            pose,
+            domain: Domain::new(spec, pose),
+            model: Model::new(spec.model, reading, spec.domain.p_detect),
+            inside: vec![true; nx],
+            buffer: vec![0.0; nx],
+        }
+    }
+
+    /// Row `iy`'s values over the columns `cols` (within the row).
+    pub fn row(&mut self, iy: usize, cols: Range<usize>) -> &[f64] {
+        let nx = self.grid.nx();
+        let n = cols.len();
+        if n == 0 {
+            return &[];
+        }
+        let (row, xs, inside) = (&mut self.buffer[..n], &self.xs[cols.clone()], &mut self.inside[..n]);
         row.fill(0.0);
-        let dy = centers[iy * nx].y - pose.y;
-        domain.row(&xs, dy, &mut inside);
-        match model {
+        let first = iy * nx + cols.start;
+        let dy = self.grid.centers()[first].y - self.pose.y;
+        self.domain.row(xs, dy, inside);
+        let inside = &*inside;
+        match self.model {
             Model::Miss { inside: value } => {
-                for (a, &i) in row.iter_mut().zip(&inside) {
+                for (a, &i) in row.iter_mut().zip(inside) {
                     *a += if i { value } else { 0.0 };
                 }
             }
             Model::BinaryMiss { p, cov } => {
-                for ((a, &dx), &i) in row.iter_mut().zip(&xs).zip(&inside) {
+                for ((a, &dx), &i) in row.iter_mut().zip(xs).zip(inside) {
                     if i {
                         *a += (-p * (-0.5 * cov.mahalanobis2(dx, dy)).exp()).ln_1p();
                     }
                 }
             }
             Model::Impossible => row.iter_mut().for_each(|a| *a = f64::NEG_INFINITY),
-            Model::Range { z, inv_sigma, c } => detection(row, &xs, &inside, |dx| {
+            Model::Range { z, inv_sigma, c } => detection(row, xs, inside, |dx| {
                 let u = (z - (dx * dx + dy * dy).sqrt()) * inv_sigma;
                 c - 0.5 * u * u
             }),
             Model::Bearing { z, inv_sigma, c } => {
                 let splat = f64x4::splat;
                 let (z, dy, inv_sigma, c) = (splat(z), splat(dy), splat(inv_sigma), splat(c));
-                detection_x4(row, &xs, &inside, |dx| {
+                detection_x4(row, xs, inside, |dx| {
                     let e = z - atan2_x4(dy, dx);
                     // z in (-pi, pi], the angle in [-pi, pi]: one turn at most.
                     let e = e.simd_gt(splat(PI)).bitselect(e - splat(TAU), e);
@@ -100,21 +135,22 @@ pub fn log_likelihood_rows(
                 })
             }
             Model::Planar { zx, zy, cov, c, absolute: false } => {
-                detection(row, &xs, &inside, |dx| c - 0.5 * cov.mahalanobis2(zx - dx, zy - dy))
+                detection(row, xs, inside, |dx| c - 0.5 * cov.mahalanobis2(zx - dx, zy - dy))
             }
             Model::Planar { zx, zy, cov, c, absolute: true } => {
                 // Of the cell's own position: its centre, not the offset.
-                let (cx, cy) = (&centers[iy * nx..(iy + 1) * nx], centers[iy * nx].y);
-                for ((a, c0), &i) in row.iter_mut().zip(cx).zip(&inside) {
+                let centers = &self.grid.centers()[first..first + n];
+                let cy = centers.first().map_or(0.0, |c| c.y);
+                for ((a, c0), &i) in row.iter_mut().zip(centers).zip(inside) {
                     let l = c - 0.5 * cov.mahalanobis2(zx - c0.x, zy - cy);
                     *a += if i { l } else { f64::NEG_INFINITY };
                 }
             }
             Model::BinaryHit { c, cov } => {
-                detection(row, &xs, &inside, |dx| c - 0.5 * cov.mahalanobis2(dx, dy))
+                detection(row, xs, inside, |dx| c - 0.5 * cov.mahalanobis2(dx, dy))
             }
         }
-        each(iy, &buffer);
+        row
     }
 }
 

@@ -5,7 +5,7 @@ use proptest::prelude::*;
 use protocol::sensor::{Reading, SensorDomain, SensorModel, SensorSpec};
 use protocol::{GridSpec, Pose, Vec2};
 
-use super::add_log_likelihood;
+use super::{add_log_likelihood, LikelihoodRows};
 use crate::filter::Grid;
 use crate::sensor::{log_likelihood, wrap_angle};
 
@@ -92,6 +92,27 @@ proptest! {
             // there, absolute near 0 (the posterior's relative error).
             let tol = 1e-12 * want.abs().max(1.0);
             prop_assert!((got - want).abs() <= tol, "cell {}: {} vs oracle {}", cell, got, want);
+        }
+    }
+
+    /// Any part of a row, asked for in any order, is the whole row's
+    /// values there, bit for bit: the cut maps of the filters are the
+    /// whole maps where they are made.
+    #[test]
+    fn a_part_of_a_row_is_that_part_of_the_whole_row(
+        (spec, pose, reading) in case(),
+        parts in prop::collection::vec((0usize..23, 0usize..37, 0usize..38), 1..30),
+    ) {
+        let g = grid();
+        let mut whole = vec![0.0; g.cells()];
+        add_log_likelihood(&mut whole, &g, &spec, pose, &reading);
+        let mut rows = LikelihoodRows::new(&g, &spec, pose, &reading);
+        for (iy, a, b) in parts {
+            let cols = a.min(b)..a.max(b).min(g.nx());
+            let got: Vec<u64> = rows.row(iy, cols.clone()).iter().map(|v| v.to_bits()).collect();
+            let want: Vec<u64> =
+                whole[iy * g.nx()..][cols].iter().map(|v| v.to_bits()).collect();
+            prop_assert_eq!(got, want, "row {}", iy);
         }
     }
 }

@@ -20,7 +20,7 @@ mod validate;
 pub use angle::wrap_angle;
 pub use domain::in_domain;
 pub use likelihood::{fits, likelihood, log_likelihood};
-pub use map::{add_log_likelihood, log_likelihood_rows};
+pub use map::{add_log_likelihood, log_likelihood_rows, LikelihoodRows};
 pub use observe::observe;
 pub use rng::agent_rng;
 pub use validate::{validate, SensorError};
