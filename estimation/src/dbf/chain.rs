@@ -39,7 +39,8 @@ pub(crate) struct Plan {
 pub(crate) struct Chain<B> {
     /// How many of the latest times keep their beliefs (0: no reuse).
     /// Memory is `depth * targets` beliefs: `cells` floats each on the
-    /// grid, `3 * particles + cells` for a particle set.
+    /// grid, `3 * particles + cells` for a particle set; as many again at
+    /// most are kept spare, for their memory.
     depth: usize,
     /// The beliefs (one per target) after the update at each time, for
     /// contiguous times after the stored time, oldest first.
@@ -49,11 +50,57 @@ pub(crate) struct Chain<B> {
     /// (a few bytes each), so that a step reports the same divergence
     /// whether it reused PDFs or recomputed them.
     diverged: BTreeMap<Step, Vec<bool>>,
+    /// Belief sets no longer cached, whose memory the next ones reuse.
+    spare: Spare<B>,
+}
+
+/// Dropped belief sets kept for their allocations (a grid's worth each):
+/// not part of what a chain is, so every two compare equal and a clone
+/// starts with none.
+#[derive(Debug)]
+struct Spare<B>(Vec<Vec<B>>);
+
+impl<B> Clone for Spare<B> {
+    fn clone(&self) -> Self {
+        Spare(Vec::new())
+    }
+}
+
+impl<B> PartialEq for Spare<B> {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl<B: Clone> Spare<B> {
+    /// Keeps `beliefs` while fewer than `max` are kept.
+    fn put(&mut self, beliefs: Vec<B>, max: usize) {
+        if self.0.len() < max {
+            self.0.push(beliefs);
+        }
+    }
+
+    /// A copy of `beliefs`, into a spare set's memory when there is one.
+    fn copy_of(&mut self, beliefs: &[B]) -> Vec<B> {
+        let mut copy = self.0.pop().unwrap_or_default();
+        copy.truncate(beliefs.len());
+        let n = copy.len();
+        copy.clone_from_slice(&beliefs[..n]);
+        copy.extend_from_slice(&beliefs[n..]);
+        copy
+    }
 }
 
 impl<B: Clone> Chain<B> {
     pub(crate) fn new(depth: usize) -> Chain<B> {
-        Chain { depth, cached: VecDeque::new(), diverged: BTreeMap::new() }
+        Chain { depth, cached: VecDeque::new(), diverged: BTreeMap::new(), spare: Spare(Vec::new()) }
+    }
+
+    /// Empties the cache, keeping its memory.
+    fn drop_cached(&mut self) {
+        for (_, beliefs) in self.cached.drain(..) {
+            self.spare.put(beliefs, self.depth);
+        }
     }
 
     pub(crate) fn depth(&self) -> usize {
@@ -69,7 +116,7 @@ impl<B: Clone> Chain<B> {
 
     /// Forgets everything: the stored PDF was replaced, not advanced.
     pub(crate) fn clear(&mut self) {
-        self.cached.clear();
+        self.drop_cached();
         self.diverged.clear();
     }
 
@@ -88,7 +135,9 @@ impl<B: Clone> Chain<B> {
         let Plan { stored_time, advance_to, k, dirty } = plan;
         let dirty = dirty.max(stored_time + 1);
         while self.cached.back().is_some_and(|(t, _)| *t >= dirty) {
-            self.cached.pop_back();
+            if let Some((_, beliefs)) = self.cached.pop_back() {
+                self.spare.put(beliefs, self.depth);
+            }
         }
         self.diverged.split_off(&dirty);
         // The cache covers [first, last]; it is usable if the stored PDF
@@ -101,10 +150,10 @@ impl<B: Clone> Chain<B> {
             _ => None,
         };
         let (mut tmp, start) = match (resume, self.cached.back()) {
-            (Some(last), Some((_, pdfs))) => (pdfs.clone(), last + 1),
+            (Some(last), Some((_, pdfs))) => (self.spare.copy_of(pdfs), last + 1),
             _ => {
-                self.cached.clear();
-                (stored.clone(), stored_time + 1)
+                self.drop_cached();
+                (self.spare.copy_of(stored), stored_time + 1)
             }
         };
         if advance_to > stored_time && advance_to < start {
@@ -129,7 +178,9 @@ impl<B: Clone> Chain<B> {
             }
         }
         while self.cached.front().is_some_and(|(t, _)| *t <= advance_to) {
-            self.cached.pop_front();
+            if let Some((_, beliefs)) = self.cached.pop_front() {
+                self.spare.put(beliefs, self.depth);
+            }
         }
         self.diverged = self.diverged.split_off(&(advance_to + 1));
         (tmp, any)
@@ -139,11 +190,14 @@ impl<B: Clone> Chain<B> {
     /// most `depth` long.
     fn push(&mut self, xi: Step, pdfs: &[B]) {
         if self.cached.back().is_some_and(|(t, _)| t + 1 != xi) {
-            self.cached.clear();
+            self.drop_cached();
         }
-        self.cached.push_back((xi, pdfs.to_vec()));
+        let copy = self.spare.copy_of(pdfs);
+        self.cached.push_back((xi, copy));
         while self.cached.len() > self.depth {
-            self.cached.pop_front();
+            if let Some((_, beliefs)) = self.cached.pop_front() {
+                self.spare.put(beliefs, self.depth);
+            }
         }
     }
 

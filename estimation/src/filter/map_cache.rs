@@ -113,21 +113,26 @@ impl MapCache {
         fill: impl FnMut(usize, usize, Range<usize>, &mut LogSum),
     ) -> &LogSum {
         let rows = need.len();
-        let fresh = || (Vec::new(), LogSum::zeros(cells), vec![0..0; rows]);
-        let (held, mut sum, mut done) = match self.sums.remove(&time) {
-            Some(h) if h.sum.cells() == cells && h.done.len() == rows && is_subset(&h.keys, keys) => {
-                (h.keys, h.sum, h.done)
+        let kept = self.sums.remove(&time).filter(|h| {
+            h.sum.cells() == cells && h.done.len() == rows && is_subset(&h.keys, keys)
+        });
+        // The oldest go first; a new sum reuses the memory of the last.
+        let mut evicted = None;
+        while !self.sums.is_empty() && self.size().1 + sum_bytes(cells, rows) > self.limit {
+            evicted = self.sums.pop_first().map(|(_, h)| h.sum);
+        }
+        let (held, mut sum, mut done) = match kept {
+            Some(h) => (h.keys, h.sum, h.done),
+            None => {
+                let sum = evicted.map_or_else(|| LogSum::zeros(cells), |s| s.zeroed(cells));
+                (Vec::new(), sum, vec![0..0; rows])
             }
-            _ => fresh(),
         };
         // keys minus held, as multisets (a reading repeated is one more term).
         let mut was_held = held.iter().peekable();
         let missing: Vec<usize> =
             (0..keys.len()).filter(|&i| was_held.next_if(|k| **k == keys[i]).is_none()).collect();
         extend(&mut sum, &mut done, keys.len(), &missing, need, fill);
-        while !self.sums.is_empty() && self.size().1 + sum_bytes(cells, rows) > self.limit {
-            self.sums.pop_first();
-        }
         &self.sums.entry(time).or_insert(Held { keys: keys.to_vec(), sum, done }).sum
     }
 }
@@ -146,19 +151,20 @@ pub(crate) fn extend(
     mut fill: impl FnMut(usize, usize, Range<usize>, &mut LogSum),
 ) {
     for (iy, (done, need)) in done.iter_mut().zip(need).enumerate() {
-        if !done.is_empty() {
+        let nothing_done = done.start >= done.end;
+        if !nothing_done {
             missing.iter().for_each(|&i| fill(i, iy, done.clone(), sum));
         }
         if need.is_empty() || (done.start <= need.start && need.end <= done.end) {
             continue;
         }
-        let hull = if done.is_empty() {
+        let hull = if nothing_done {
             need.clone()
         } else {
             done.start.min(need.start)..done.end.max(need.end)
         };
         for i in 0..n {
-            if done.is_empty() {
+            if nothing_done {
                 fill(i, iy, hull.clone(), sum);
             } else {
                 fill(i, iy, hull.start..done.start, sum);

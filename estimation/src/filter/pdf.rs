@@ -52,9 +52,22 @@ pub(crate) fn total(masses: &[f64]) -> f64 {
     ((a + b) + (c + d)) + ((e + f) + (g + h))
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Pdf {
     mass: Vec<f64>,
+}
+
+impl Clone for Pdf {
+    fn clone(&self) -> Pdf {
+        Pdf { mass: self.mass.clone() }
+    }
+
+    /// Into the masses already there: the filters' replays copy PDFs into
+    /// kept ones every step, and a fresh allocation of a grid's worth each
+    /// time cost more than the copy.
+    fn clone_from(&mut self, source: &Pdf) {
+        self.mass.clone_from(&source.mass);
+    }
 }
 
 impl Pdf {

@@ -122,11 +122,17 @@ const MIN_FAST_TOTAL: f64 = 1e-200;
 /// are dead.
 #[inline(always)]
 fn lanes(prior: &[f64], hi: &[f64], lo: &[f64], start: usize, end: usize) -> (f64x4, f64x4, f64x4) {
-    let n = (end - start).min(4);
     let (mut p, mut v) = ([0.0; 4], [f64::NEG_INFINITY; 4]);
-    for j in 0..n {
-        p[j] = prior[start + j];
-        v[j] = hi[start + j] + lo[start + j];
+    if end - start >= 4 {
+        // Fixed-size loads: no loop, no bounds to test per lane.
+        let (pr, h, l) = (&prior[start..start + 4], &hi[start..start + 4], &lo[start..start + 4]);
+        p = [pr[0], pr[1], pr[2], pr[3]];
+        v = [h[0] + l[0], h[1] + l[1], h[2] + l[2], h[3] + l[3]];
+    } else {
+        for j in 0..end - start {
+            p[j] = prior[start + j];
+            v[j] = hi[start + j] + lo[start + j];
+        }
     }
     let p = f64x4::new(p);
     (p, f64x4::new(v), p.simd_gt(f64x4::ZERO))
@@ -166,8 +172,11 @@ fn fast_product(prior: &[f64], sum: &LogSum, max: f64, spans: &[Range<usize>], o
                 // exp of -inf is 0 (below the floor), so dead lanes give 0.
                 let e = exp_nonpositive_x4(live.bitselect(v - splat(max), splat(f64::NEG_INFINITY)));
                 let m = live.bitselect(p * e, f64x4::ZERO).to_array();
-                let end = (start + 4).min(cells.end);
-                out[start..end].copy_from_slice(&m[..end - start]);
+                if start + 4 <= cells.end {
+                    out[start..start + 4].copy_from_slice(&m);
+                } else {
+                    out[start..cells.end].copy_from_slice(&m[..cells.end - start]);
+                }
             }
         }
     }

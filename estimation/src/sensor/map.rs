@@ -170,11 +170,19 @@ fn detection(row: &mut [f64], xs: &[f64], inside: &[bool], density: impl Fn(f64)
 fn detection_x4(row: &mut [f64], xs: &[f64], inside: &[bool], density: impl Fn(f64x4) -> f64x4) {
     let n = row.len().min(xs.len()).min(inside.len());
     let Some(&last) = xs[..n].last() else { return };
-    for (out, dx) in row[..n].chunks_mut(4).zip(xs[..n].chunks(4)) {
+    let (whole, rest) = (n / 4 * 4, n % 4);
+    // Whole chunks with fixed-size copies (a copy of a length known only
+    // at run time is a call to memcpy per chunk).
+    for (out, dx) in row[..whole].chunks_exact_mut(4).zip(xs[..whole].chunks_exact(4)) {
+        let dx: [f64; 4] = [dx[0], dx[1], dx[2], dx[3]];
+        let l = density(f64x4::new(dx)).to_array();
+        out.copy_from_slice(&l);
+    }
+    if rest > 0 {
         let mut lanes = [last; 4];
-        lanes[..dx.len()].copy_from_slice(dx);
+        lanes[..rest].copy_from_slice(&xs[whole..n]);
         let l = density(f64x4::new(lanes)).to_array();
-        out.copy_from_slice(&l[..out.len()]);
+        row[whole..n].copy_from_slice(&l[..rest]);
     }
     for (a, &i) in row[..n].iter_mut().zip(inside) {
         *a = if i { *a } else { f64::NEG_INFINITY };
