@@ -6,14 +6,17 @@ use protocol::Vec2;
 use super::error::PdfError;
 use super::grid::Grid;
 
-/// Non-negative cell masses that sum to 1 (up to rounding). Only this
-/// module and the filter steps, which renormalise, can change the masses,
-/// so the invariant holds everywhere else.
-/// Masses below this fraction of the total are zero: a cell that unlikely
-/// is invisible in any estimate, and keeping it would fill the PDF with
-/// subnormal numbers, whose arithmetic is some hundred times slower (the
-/// prediction spreads them to their neighbours every step).
-pub(crate) const NEGLIGIBLE_MASS: f64 = 1e-290;
+/// Masses below this fraction of the total are zero, after an update and
+/// after a prediction. Together they are at most `cells * 1e-30` of the
+/// total, below what an f64 total can resolve (2.2e-16) on any grid of
+/// fewer than 10^14 cells: no estimate can see them. A grid step works
+/// only where there is mass (each row's span of it), so the cut is also
+/// what bounds the work: at 1e-290 a posterior reached out to e^-668 of
+/// its peak, 61% of the cells at 16 robots (`configs/scale16.toml`, step
+/// 30); at 1e-30 to e^-69, 14%, and a step costs a third less. Kept, they
+/// would also fill the PDF with subnormal numbers, whose arithmetic is
+/// some hundred times slower.
+pub(crate) const NEGLIGIBLE_MASS: f64 = 1e-30;
 
 /// Sets to 0 every mass below [`NEGLIGIBLE_MASS`] of `total` (and NaN),
 /// after an update and after a prediction.
@@ -52,6 +55,9 @@ pub(crate) fn total(masses: &[f64]) -> f64 {
     ((a + b) + (c + d)) + ((e + f) + (g + h))
 }
 
+/// Non-negative cell masses that sum to 1 (up to rounding). Only this
+/// module and the filter steps, which renormalise, can change the masses,
+/// so the invariant holds everywhere else.
 #[derive(Debug, PartialEq)]
 pub struct Pdf {
     mass: Vec<f64>,
