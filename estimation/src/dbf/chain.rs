@@ -39,7 +39,7 @@ pub(crate) struct Plan {
 pub(crate) struct Chain<B> {
     /// How many of the latest times keep their beliefs (0: no reuse).
     /// Memory is `depth * targets` beliefs: `cells` floats each on the
-    /// grid, `3 * particles + cells` for a particle set; as many again at
+    /// grid, `3 * particles + cells` for a particle set; two more sets at
     /// most are kept spare, for their memory.
     depth: usize,
     /// The beliefs (one per target) after the update at each time, for
@@ -73,9 +73,12 @@ impl<B> PartialEq for Spare<B> {
 }
 
 impl<B: Clone> Spare<B> {
-    /// Keeps `beliefs` while fewer than `max` are kept.
-    fn put(&mut self, beliefs: Vec<B>, max: usize) {
-        if self.0.len() < max {
+    /// Sets kept at most: a run drops one set for each it pushes past the
+    /// depth, before the next push, so two are enough to reuse all.
+    const MAX: usize = 2;
+
+    fn put(&mut self, beliefs: Vec<B>) {
+        if self.0.len() < Self::MAX {
             self.0.push(beliefs);
         }
     }
@@ -99,7 +102,7 @@ impl<B: Clone> Chain<B> {
     /// Empties the cache, keeping its memory.
     fn drop_cached(&mut self) {
         for (_, beliefs) in self.cached.drain(..) {
-            self.spare.put(beliefs, self.depth);
+            self.spare.put(beliefs);
         }
     }
 
@@ -136,7 +139,7 @@ impl<B: Clone> Chain<B> {
         let dirty = dirty.max(stored_time + 1);
         while self.cached.back().is_some_and(|(t, _)| *t >= dirty) {
             if let Some((_, beliefs)) = self.cached.pop_back() {
-                self.spare.put(beliefs, self.depth);
+                self.spare.put(beliefs);
             }
         }
         self.diverged.split_off(&dirty);
@@ -179,7 +182,7 @@ impl<B: Clone> Chain<B> {
         }
         while self.cached.front().is_some_and(|(t, _)| *t <= advance_to) {
             if let Some((_, beliefs)) = self.cached.pop_front() {
-                self.spare.put(beliefs, self.depth);
+                self.spare.put(beliefs);
             }
         }
         self.diverged = self.diverged.split_off(&(advance_to + 1));
@@ -196,7 +199,7 @@ impl<B: Clone> Chain<B> {
         self.cached.push_back((xi, copy));
         while self.cached.len() > self.depth {
             if let Some((_, beliefs)) = self.cached.pop_front() {
-                self.spare.put(beliefs, self.depth);
+                self.spare.put(beliefs);
             }
         }
     }

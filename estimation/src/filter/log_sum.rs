@@ -37,15 +37,6 @@ impl LogSum {
         LogSum { hi: vec![0.0; cells], lo: vec![0.0; cells] }
     }
 
-    /// [`LogSum::zeros`] in this one's memory.
-    pub(crate) fn zeroed(mut self, cells: usize) -> LogSum {
-        for part in [&mut self.hi, &mut self.lo] {
-            part.clear();
-            part.resize(cells, 0.0);
-        }
-        self
-    }
-
     pub(crate) fn cells(&self) -> usize {
         self.hi.len()
     }

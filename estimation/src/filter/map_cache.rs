@@ -116,17 +116,15 @@ impl MapCache {
         let kept = self.sums.remove(&time).filter(|h| {
             h.sum.cells() == cells && h.done.len() == rows && is_subset(&h.keys, keys)
         });
-        // The oldest go first; a new sum reuses the memory of the last.
-        let mut evicted = None;
+        // The oldest go first. A new sum is fresh zeroed memory, not an
+        // evicted one's: the pages of the cells no prior holds are then
+        // never touched, and a swarm of agents is megabytes smaller.
         while !self.sums.is_empty() && self.size().1 + sum_bytes(cells, rows) > self.limit {
-            evicted = self.sums.pop_first().map(|(_, h)| h.sum);
+            self.sums.pop_first();
         }
         let (held, mut sum, mut done) = match kept {
             Some(h) => (h.keys, h.sum, h.done),
-            None => {
-                let sum = evicted.map_or_else(|| LogSum::zeros(cells), |s| s.zeroed(cells));
-                (Vec::new(), sum, vec![0..0; rows])
-            }
+            None => (Vec::new(), LogSum::zeros(cells), vec![0..0; rows]),
         };
         // keys minus held, as multisets (a reading repeated is one more term).
         let mut was_held = held.iter().peekable();
