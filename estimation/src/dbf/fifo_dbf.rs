@@ -380,6 +380,7 @@ impl<F: BayesFilter> FifoDbf<F> {
         });
         self.advanced |= advance_to > self.stored_time;
         self.stored_time = advance_to;
+        filters.iter().for_each(|f| f.forget_through(advance_to));
         self.estimate = estimate;
         diverged
     }

@@ -253,6 +253,7 @@ impl<F: BayesFilter> LifoDbf<F> {
         let from = self.history.stored_time() + 1;
         for (t, track) in self.tracks.iter_mut().enumerate() {
             if let Track::Moving { filter, stored, estimate } = track {
+                filter.forget_through(from - 1);
                 let mut tmp = stored.clone();
                 for time in from..=k {
                     let obs = observations(self.history.at(time), t as TargetId, &self.sensors);

@@ -65,6 +65,10 @@ pub trait BayesFilter: Clone + Debug + PartialEq {
 
     /// The belief as a PDF on the grid, for the estimate and the record.
     fn pdf(belief: &Self::Belief) -> &Pdf;
+
+    /// The DBF will not fuse at or before `time` again (its stored belief
+    /// has passed it): what the filter keeps for such times can go.
+    fn forget_through(&self, _time: Step) {}
 }
 
 /// One Bayes-filter step, the one every filter of the project takes
@@ -161,5 +165,11 @@ impl BayesFilter for GridFilter {
 
     fn pdf(belief: &Pdf) -> &Pdf {
         belief
+    }
+
+    fn forget_through(&self, time: Step) {
+        if let Some(maps) = &self.maps {
+            maps.borrow_mut().forget_through(time);
+        }
     }
 }

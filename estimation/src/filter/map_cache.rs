@@ -15,7 +15,8 @@
 //! cannot hold the posterior. A later prior that holds more of a row
 //! extends that row, with every pair's map.
 //!
-//! Bounded: at most [`DEFAULT_BYTES`] per target (two arrays per time and
+//! The DBF drops the sums of times it has stored for good
+//! ([`MapCache::forget_through`]); what is left is further bounded: at most [`DEFAULT_BYTES`] per target (two arrays per time and
 //! a column range per row: 162 KB for 100 x 100 cells, 4 MB for 500 x 500). When a new sum does
 //! not fit, the oldest times go first: a replay never goes back before the
 //! stored time, so they are the first no longer needed. Over the bound
@@ -97,6 +98,12 @@ impl MapCache {
     pub(crate) fn size(&self) -> (usize, usize) {
         let bytes = self.sums.values().map(|h| sum_bytes(h.sum.cells(), h.done.len())).sum();
         (self.sums.len(), bytes)
+    }
+
+    /// Drops the sums of `time` and before: a replay never goes back past
+    /// its stored time, so they would only wait for the bound.
+    pub(crate) fn forget_through(&mut self, time: Step) {
+        self.sums = self.sums.split_off(&time.saturating_add(1));
     }
 
     /// The sum of the maps of the observations with `keys` (sorted) fused

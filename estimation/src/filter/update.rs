@@ -460,6 +460,27 @@ mod cache_tests {
         }
     }
 
+    /// A replay past a forgotten time: the sums of later times are kept
+    /// (a replay reuses them, same bits), those of earlier ones are gone.
+    #[test]
+    fn forgotten_times_are_dropped_and_later_ones_kept() {
+        let (g, s) = (cache_grid(), specs());
+        let mut cache = MapCache::new(super::super::map_cache::DEFAULT_BYTES);
+        let fuse = |cache: &mut MapCache, t: Step| {
+            let set: Vec<Observation<'_>> = (0..3).map(|j| obs(&s, j, t)).collect();
+            let mut pdf = Pdf::uniform(&g);
+            update_cached(&mut pdf, &g, &set, Some((cache, t))).expect("consistent");
+            pdf
+        };
+        let first: Vec<Pdf> = (1..=6).map(|t| fuse(&mut cache, t)).collect();
+        assert_eq!(cache.size().0, 6);
+        cache.forget_through(4);
+        assert_eq!(cache.size().0, 2, "times 5 and 6 are left");
+        assert_eq!(fuse(&mut cache, 5), first[4]);
+        assert_eq!(fuse(&mut cache, 6), first[5]);
+        assert_eq!(cache.size().0, 2, "reused, not made again");
+    }
+
     /// The update as it was before the maps were cut to the prior's
     /// cells: every map over the whole grid.
     fn whole_grid(pdf: &mut Pdf, g: &Grid, set: &[Observation<'_>]) -> Result<(), Divergence> {
