@@ -10,7 +10,22 @@ fn main() {
         .map(|a| a.parse().unwrap())
         .unwrap_or(6);
     let variants = [
-        ("all", Options::default()),
+        ("default", Options::default()),
+        (
+            "time flow",
+            Options {
+                time_flow: true,
+                ..Options::default()
+            },
+        ),
+        (
+            "time flow, no x",
+            Options {
+                time_flow: true,
+                assignment_vars: false,
+                ..Options::default()
+            },
+        ),
         (
             "no subtour",
             Options {

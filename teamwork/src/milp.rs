@@ -70,6 +70,9 @@ pub struct Options {
     pub assignment_vars: bool,
     /// Solve the LP relaxation only (the plan is then meaningless).
     pub relax: bool,
+    /// Times carried along the arcs (a departure time per arc used)
+    /// instead of one big-M constraint per arc.
+    pub time_flow: bool,
 }
 
 impl Default for Options {
@@ -80,6 +83,7 @@ impl Default for Options {
             warm_start: true,
             assignment_vars: true,
             relax: false,
+            time_flow: false,
         }
     }
 }
@@ -186,6 +190,16 @@ pub fn solve_with(
     let x: Vec<Option<Variable>> = (0..n)
         .map(|j| (!joint[j] && opt.assignment_vars).then(|| vars.add(bin(opt))))
         .collect();
+    // time_flow: f[v][a] is when agent v leaves the tail of arc a if it
+    // takes it, else 0 (arcs from the start leave at 0 and have none).
+    let flow: [Vec<Option<Variable>>; 2] = [PERSON, ROBOT].map(|v| {
+        arcs[v]
+            .iter()
+            .map(|&(i, _, _)| {
+                (opt.time_flow && i < n).then(|| vars.add(variable().min(0.0).max(ub)))
+            })
+            .collect()
+    });
     let mut initial: Vec<(Variable, f64)> = Vec::new();
     if let Some(times) = completion_times(p, &inc) {
         initial.push((z, p.makespan(&inc).unwrap_or(ub)));
@@ -205,8 +219,13 @@ pub fn solve_with(
                 prev = j;
             }
             used.insert((prev, n));
-            for &(i, j, y) in &arcs[v] {
-                initial.push((y, if used.contains(&(i, j)) { 1.0 } else { 0.0 }));
+            for (a, &(i, j, y)) in arcs[v].iter().enumerate() {
+                let on = used.contains(&(i, j));
+                initial.push((y, if on { 1.0 } else { 0.0 }));
+                if let Some(f) = flow[v][a] {
+                    let leave = if on { times[i].clamp(lb[i], ub) } else { 0.0 };
+                    initial.push((f, leave));
+                }
             }
         }
     }
@@ -249,7 +268,7 @@ pub fn solve_with(
                 model = model.with(constraint!(into(j) == 1));
             }
         }
-        for &(i, j, y) in &arcs[v] {
+        for &(i, j, y) in arcs[v].iter().filter(|_| !opt.time_flow) {
             if j == n {
                 continue;
             }
@@ -263,6 +282,17 @@ pub fn solve_with(
                 let m = ub + tij - lb[j];
                 model = model.with(constraint!(c[j] - c[i] - m * y >= tij - m));
                 if let Some(&(_, _, back)) = arcs[v].iter().find(|a| a.0 == j && a.1 == i) {
+                    if i < j {
+                        model = model.with(constraint!(y + back <= 1));
+                    }
+                }
+            }
+        }
+        for (a, &(i, j, y)) in arcs[v].iter().enumerate() {
+            if let Some(f) = flow[v][a] {
+                model = model.with(constraint!(f <= ub * y));
+                model = model.with(constraint!(f >= lb[i] * y));
+                if let Some(&(_, _, back)) = arcs[v].iter().find(|b| b.0 == j && b.1 == i) {
                     if i < j {
                         model = model.with(constraint!(y + back <= 1));
                     }
@@ -315,6 +345,47 @@ pub fn solve_with(
                 .map(|a| t(at[j], at[a.1]) * a.2)
                 .sum();
             model = model.with(constraint!(z >= c[j] + next));
+        }
+    }
+    if opt.time_flow {
+        // Along the arcs used, a task is done no earlier than its
+        // predecessor plus the travel (arrival), and left when it is done
+        // (departure): per agent for a joint task, over both for a
+        // one-agent task (exactly one of them comes).
+        let arrival = |v: usize, j: usize| -> Expression {
+            arcs[v]
+                .iter()
+                .zip(&flow[v])
+                .filter(|(a, _)| a.1 == j)
+                .map(|(a, f)| {
+                    let from = if a.0 == n { starts[v] } else { at[a.0] };
+                    let mut e = t(from, at[j]) * a.2;
+                    if let Some(f) = f {
+                        e += *f;
+                    }
+                    e
+                })
+                .sum()
+        };
+        let departure = |v: usize, j: usize| -> Expression {
+            arcs[v]
+                .iter()
+                .zip(&flow[v])
+                .filter(|(a, _)| a.0 == j)
+                .filter_map(|(_, f)| *f)
+                .map(Expression::from)
+                .sum()
+        };
+        for j in 0..n {
+            if joint[j] {
+                for v in [PERSON, ROBOT] {
+                    model = model.with(constraint!(c[j] >= arrival(v, j)));
+                    model = model.with(constraint!(departure(v, j) == c[j]));
+                }
+            } else {
+                model = model.with(constraint!(c[j] >= arrival(PERSON, j) + arrival(ROBOT, j)));
+                model = model.with(constraint!(departure(PERSON, j) + departure(ROBOT, j) == c[j]));
+            }
         }
     }
     for j in 0..n {

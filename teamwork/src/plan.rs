@@ -108,6 +108,48 @@ impl Problem {
         self.times(plan).map(|(h, r)| h.max(r))
     }
 
+    /// `plan` (indices into this problem's tasks) made an allocation with
+    /// the problem's `person_first` first for the person: the re-plan's
+    /// incumbent, the old plan changed as little as the new first task
+    /// asks. A joint first task moves to the front of the robot's joint
+    /// tasks too, so both still do their joint tasks in one order. `None`
+    /// if `plan` does not cover the tasks.
+    pub fn repaired(&self, plan: &JointPlan) -> Option<JointPlan> {
+        let mut out = plan.clone();
+        if let Some(f) = self.person_first {
+            out.person.retain(|&j| j != f);
+            out.person.insert(0, f);
+            match self.tasks.get(f)?.kind {
+                TaskKind::One => out.robot.retain(|&j| j != f),
+                TaskKind::Joint => {
+                    let first_joint = |r: &[usize]| {
+                        r.iter()
+                            .position(|&j| self.tasks.get(j).is_some_and(|t| t.kind == TaskKind::Joint))
+                            .unwrap_or(r.len())
+                    };
+                    if out.robot.get(first_joint(&out.robot)) != Some(&f) {
+                        out.robot.retain(|&j| j != f);
+                        let at = first_joint(&out.robot);
+                        out.robot.insert(at, f);
+                    }
+                }
+            }
+        }
+        self.times(&out).map(|_| out)
+    }
+
+    /// Layout task ids as indices into this problem's tasks (ids no longer
+    /// in it are dropped).
+    pub fn from_ids(&self, plan: &JointPlan) -> JointPlan {
+        let index = |v: &[usize]| -> Vec<usize> {
+            v.iter().filter_map(|id| self.ids.iter().position(|i| i == id)).collect()
+        };
+        JointPlan {
+            person: index(&plan.person),
+            robot: index(&plan.robot),
+        }
+    }
+
     /// The plan's sequences as layout task ids.
     pub fn to_ids(&self, plan: &JointPlan) -> JointPlan {
         JointPlan {
@@ -143,9 +185,29 @@ pub enum AllocError {
     Solver(String),
 }
 
+/// Up to this many tasks `Solver::Milp` is the MILP; above, exhaustive
+/// search, which finds the same optimum (tests
+/// `milp_equals_exhaustive_search*`) in under 10 ms at 7 tasks. microlp's
+/// worst at 5 tasks is 58 ms (start) and 25 ms (re-plan), inside a 0.1 s
+/// step; at 6 it is 396 ms and 221 ms, and at 7 seconds
+/// (benches/allocation.rs).
+pub const MILP_MAX_TASKS: usize = 5;
+
 /// Solves `p` with `solver`.
 #[cfg(feature = "robot")]
 pub fn allocate(p: &Problem, solver: Solver) -> Result<Allocation, AllocError> {
+    allocate_from(p, solver, None)
+}
+
+/// Solves `p` with `solver`; the MILP takes `incumbent` (a plan of `p`,
+/// e.g. the previous plan [`Problem::repaired`]) as its upper bound and
+/// warm start when it beats list scheduling.
+#[cfg(feature = "robot")]
+pub fn allocate_from(
+    p: &Problem,
+    solver: Solver,
+    incumbent: Option<&JointPlan>,
+) -> Result<Allocation, AllocError> {
     if p.tasks.is_empty() {
         return Ok(Allocation {
             plan: JointPlan::default(),
@@ -153,7 +215,9 @@ pub fn allocate(p: &Problem, solver: Solver) -> Result<Allocation, AllocError> {
         });
     }
     match solver {
-        Solver::Milp => crate::milp::solve(p),
-        Solver::Exhaustive => crate::exhaustive::solve(p).ok_or(AllocError::Infeasible),
+        Solver::Milp if p.n() <= MILP_MAX_TASKS => crate::milp::solve_from(p, incumbent),
+        Solver::Milp | Solver::Exhaustive => {
+            crate::exhaustive::solve(p).ok_or(AllocError::Infeasible)
+        }
     }
 }

@@ -26,7 +26,7 @@ use crate::geom::P2;
 use crate::heuristic::greedy;
 use crate::inference::{GoalBelief, InferenceModel};
 use crate::layout::{Layout, TaskKind};
-use crate::plan::{allocate, JointPlan, Problem, Solver};
+use crate::plan::{allocate_from, JointPlan, Problem, Solver};
 use crate::world::{DoneBy, Tasks, AT};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -242,8 +242,11 @@ impl Robot {
             speed: self.layout.speed,
             person_first: person_first.and_then(|f| rem.iter().position(|&j| j == f)),
         };
+        // The old plan, with the new first task put first, bounds the new
+        // one from above (the start plan has none and takes list scheduling's).
+        let incumbent = p.repaired(&p.from_ids(&self.plan));
         let t0 = Instant::now();
-        let (plan, makespan) = match allocate(&p, self.config.solver) {
+        let (plan, makespan) = match allocate_from(&p, self.config.solver, incumbent.as_ref()) {
             Ok(a) => (a.plan, a.makespan),
             Err(_) => {
                 let g = greedy(&p);

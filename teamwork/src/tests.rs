@@ -165,6 +165,87 @@ fn milp_equals_exhaustive_search() {
     assert!(cases >= 200, "{cases}");
 }
 
+/// At 7 tasks too, from list scheduling and (with a first task) from the
+/// exhaustive optimum of the problem without it, repaired, as a re-plan
+/// starts; and the time-flow formulation on smaller layouts.
+#[test]
+fn milp_equals_exhaustive_search_at_seven_tasks_and_from_a_repaired_plan() {
+    let check = |p: &Problem, m: &crate::plan::Allocation, e: f64, what: &str| {
+        assert!((m.makespan - e).abs() < 1e-6, "{what}: MILP {} exhaustive {e}", m.makespan);
+        assert_eq!(p.makespan(&m.plan), Some(m.makespan), "{what}");
+        if let Some(f) = p.person_first {
+            assert_eq!(m.plan.person.first(), Some(&f), "{what}");
+        }
+    };
+    for n1 in 0..=3usize {
+        let gen = LayoutGen {
+            tasks: (7, 7),
+            one_agent: (n1, n1),
+            ..LayoutGen::default()
+        };
+        for seed in 0..2u64 {
+            let l = gen.draw(7000 + 100 * n1 as u64 + seed);
+            let free = exhaustive::solve(&problem(&l, None)).unwrap();
+            for first in [None, Some((seed as usize * 3 + 1) % 7)] {
+                let p = problem(&l, first);
+                let e = exhaustive::solve(&p).unwrap().makespan;
+                let inc = p.repaired(&free.plan);
+                assert!(first.is_none() || inc.is_some());
+                let m = milp::solve_from(&p, inc.as_ref()).unwrap();
+                check(&p, &m, e, &format!("7 tasks, n1 {n1} seed {seed} first {first:?}"));
+            }
+        }
+    }
+    let flow = milp::Options {
+        time_flow: true,
+        ..milp::Options::default()
+    };
+    for n in 3..=5usize {
+        let gen = LayoutGen {
+            tasks: (n, n),
+            one_agent: (n / 2, n / 2),
+            ..LayoutGen::default()
+        };
+        for seed in 0..4u64 {
+            let l = gen.draw(5000 + 10 * n as u64 + seed);
+            for first in [None, Some(seed as usize % n)] {
+                let p = problem(&l, first);
+                let e = exhaustive::solve(&p).unwrap().makespan;
+                let (m, _) = milp::solve_with(&p, None, &flow).unwrap();
+                check(&p, &m, e, &format!("time flow, n {n} seed {seed} first {first:?}"));
+            }
+        }
+    }
+}
+
+/// A repaired plan is an allocation that starts the person on the first
+/// task, and changes nothing when the plan already does.
+#[test]
+fn a_repaired_plan_starts_the_person_on_the_first_task() {
+    let mut repaired = 0;
+    for seed in 0..60u64 {
+        let l = LayoutGen::default().draw(seed);
+        let n = l.tasks.len();
+        let old = exhaustive::solve(&problem(&l, None)).unwrap().plan;
+        for f in 0..n {
+            let p = problem(&l, Some(f));
+            let r = p.repaired(&old).expect("a repaired plan is an allocation");
+            assert!(p.is_allocation(&r));
+            assert_eq!(r.person.first(), Some(&f));
+            if old.person.first() == Some(&f) {
+                assert_eq!(r, old);
+            }
+            repaired += 1;
+        }
+        // A plan that misses a task is not repaired into one.
+        let mut short = old.clone();
+        short.person.pop();
+        short.robot.retain(|j| !old.person.last().is_some_and(|l| l == j));
+        assert_eq!(problem(&l, None).repaired(&short), None);
+    }
+    assert!(repaired >= 300);
+}
+
 #[test]
 fn exhaustive_search_is_at_least_as_good_as_list_scheduling() {
     for seed in 0..50 {
