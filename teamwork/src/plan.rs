@@ -221,3 +221,42 @@ pub fn allocate_from(
         }
     }
 }
+
+/// When each task of `plan` is done (`None` if it deadlocks).
+pub fn completion_times(p: &Problem, plan: &JointPlan) -> Option<Vec<f64>> {
+    let mut out = vec![0.0; p.n()];
+    let (h, r) = (&plan.person, &plan.robot);
+    let (mut ih, mut ir) = (0, 0);
+    let (mut th, mut tr) = (0.0, 0.0);
+    let (mut ph, mut pr) = (p.person, p.robot);
+    loop {
+        while ih < h.len() && p.tasks[h[ih]].kind == TaskKind::One {
+            th += p.time(ph, p.tasks[h[ih]].at);
+            ph = p.tasks[h[ih]].at;
+            out[h[ih]] = th;
+            ih += 1;
+        }
+        while ir < r.len() && p.tasks[r[ir]].kind == TaskKind::One {
+            tr += p.time(pr, p.tasks[r[ir]].at);
+            pr = p.tasks[r[ir]].at;
+            out[r[ir]] = tr;
+            ir += 1;
+        }
+        if ih == h.len() && ir == r.len() {
+            return Some(out);
+        }
+        if ih < h.len() && ir < r.len() && h[ih] == r[ir] {
+            let at = p.tasks[h[ih]].at;
+            let tt = (th + p.time(ph, at)).max(tr + p.time(pr, at));
+            th = tt;
+            tr = tt;
+            ph = at;
+            pr = at;
+            out[h[ih]] = tt;
+            ih += 1;
+            ir += 1;
+        } else {
+            return None;
+        }
+    }
+}
