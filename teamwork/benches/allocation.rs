@@ -91,15 +91,18 @@ fn bench(c: &mut Criterion) {
                 let worst = times.iter().copied().fold(0.0, f64::max);
                 println!("allocation {case} {name} {n} tasks: mean {mean:.2} ms, worst {worst:.2} ms ({} layouts)", set.len());
                 g.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
+                    // One iteration solves every layout once: criterion's
+                    // time is the mean over the layouts.
                     b.iter_custom(|iters| {
                         let mut total = Duration::ZERO;
-                        for i in 0..iters {
-                            let (p, inc) = &set[i as usize % set.len()];
-                            let t0 = Instant::now();
-                            black_box(solve(p, inc.as_ref()));
-                            total += t0.elapsed();
+                        for _ in 0..iters {
+                            for (p, inc) in &set {
+                                let t0 = Instant::now();
+                                black_box(solve(p, inc.as_ref()));
+                                total += t0.elapsed();
+                            }
                         }
-                        total
+                        total / set.len() as u32
                     })
                 });
             }
