@@ -1,7 +1,9 @@
 //! The files of a task run (issue 16, RECORD.md): `tasks_paths.csv` (both
 //! agents' positions and goals each step), `tasks_belief.csv` (the robot's
 //! belief over the person's next task), `tasks_plans.csv` (the robot's
-//! plans and why it made them), `tasks_done.csv` (who did each task, when);
+//! plans and why it made them), `tasks_done.csv` (who did each task, when),
+//! `tasks_choices.csv` (each next task the person chose, and who chose it:
+//! the simulated person, a person clicking in the live page, or a replay);
 //! `tasks.json` holds the layout and the outcome. Flushed with each step.
 
 use std::path::Path;
@@ -15,6 +17,7 @@ pub const PATHS_HEADER: &str = "step,person_x,person_y,robot_x,robot_y,person_go
 pub const BELIEF_HEADER: &str = "step,task,p";
 pub const PLANS_HEADER: &str = "step,reason,person_first,person_plan,robot_plan,makespan,solve_us";
 pub const DONE_HEADER: &str = "step,task,kind,by,contested";
+pub const CHOICES_HEADER: &str = "step,task,by";
 
 /// Where both are at a step (before its moves) and what they head for.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -73,11 +76,22 @@ pub struct DoneRow {
     pub contested: bool,
 }
 
+/// The person took `task` as its next goal at `step` (before the step's
+/// tick). A run replays from these rows (`[tasks] choices`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ChoiceRow {
+    pub step: u32,
+    pub task: u16,
+    /// simulated, web, replay
+    pub by: String,
+}
+
 pub struct TasksRecord {
     paths: CsvFile<PathRow>,
     belief: CsvFile<BeliefRow>,
     plans: CsvFile<PlanRow>,
     done: CsvFile<DoneRow>,
+    choices: CsvFile<ChoiceRow>,
 }
 
 impl TasksRecord {
@@ -87,6 +101,7 @@ impl TasksRecord {
             belief: CsvFile::create(dir, "tasks_belief.csv", BELIEF_HEADER)?,
             plans: CsvFile::create(dir, "tasks_plans.csv", PLANS_HEADER)?,
             done: CsvFile::create(dir, "tasks_done.csv", DONE_HEADER)?,
+            choices: CsvFile::create(dir, "tasks_choices.csv", CHOICES_HEADER)?,
         })
     }
 
@@ -106,7 +121,12 @@ impl TasksRecord {
         self.done.row(row)
     }
 
+    pub fn choice(&mut self, row: &ChoiceRow) -> Result<(), RecordError> {
+        self.choices.row(row)
+    }
+
     pub fn flush(&mut self) -> Result<(), RecordError> {
+        self.choices.flush()?;
         self.paths.flush()?;
         self.belief.flush()?;
         self.plans.flush()?;
