@@ -182,6 +182,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let scenario = crate::world::people::materialise(scenario);
     let transport = opts.transport;
     check_transport(&scenario, transport)?;
+    let web_person = crate::live::web_person(&scenario, opts.live.is_some())?;
     let mut signals = StopSignals::listen();
     let swarm = new_swarm_id();
     let n = scenario.n_robots();
@@ -210,6 +211,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
     let clock_feed = feed.clone();
     let clock_scenario = scenario.clone();
     let clock_program = program.clone();
+    let clock_web = web_person.clone();
     let rate = opts.rate.or(scenario.rate);
     let period = rate.filter(|r| *r > 0.0).map(|r| Duration::from_secs_f64(1.0 / r));
     let progress = progress_bar(scenario.steps, opts.progress);
@@ -259,7 +261,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
             if let Some(live) = live_frames.as_mut() {
                 observers.push(live);
             }
-            let parts = Parts { swarm, bus, record, inputs: life_rx, supervisor: sup_tx, period, observers, transport, all_pdfs };
+            let parts = Parts { swarm, bus, record, inputs: life_rx, supervisor: sup_tx, period, observers, transport, all_pdfs, web_person: clock_web };
             let mut clock = Clock::new(&scenario, parts)?;
             clock.await_ready(&pids)?;
             let mut outcome = clock.run()?;
@@ -349,7 +351,7 @@ pub async fn run(scenario: Scenario, opts: RunOptions) -> Result<RunOutcome, Run
         tracing::warn!("no live control for this run: {e}");
     }
     let live = match (&opts.live, feed) {
-        (Some(addr), Some(feed)) => start_live(addr, &scenario, life_tx.clone(), feed).await,
+        (Some(addr), Some(feed)) => start_live(addr, &scenario, life_tx.clone(), feed, web_person).await,
         _ => None,
     };
     // `swarm list` finds the run while it goes; the entry goes with it.
@@ -428,7 +430,13 @@ fn register(scenario: &Scenario, swarm: SwarmId, dir: &Path, live: Option<String
 
 /// The live page's server; a run whose address cannot be bound still
 /// runs, without it.
-async fn start_live(addr: &str, scenario: &Scenario, clock: mpsc::Sender<ClockInput>, feed: crate::live::Feed) -> Option<crate::live::LiveServer> {
+async fn start_live(
+    addr: &str,
+    scenario: &Scenario,
+    clock: mpsc::Sender<ClockInput>,
+    feed: crate::live::Feed,
+    person: Option<crate::world::web_person::WebPerson>,
+) -> Option<crate::live::LiveServer> {
     let n = scenario.n_robots();
     let g = scenario.grid;
     let possible = scenario.network.topology.possible_links(n).map(|l| l.edges());
@@ -441,7 +449,7 @@ async fn start_live(addr: &str, scenario: &Scenario, clock: mpsc::Sender<ClockIn
         "obstacles": scenario.record_json().get("obstacles").cloned().unwrap_or(Value::Null),
         "possible_links": possible,
     });
-    match crate::live::LiveServer::start(&crate::live::bind_address(addr), clock, feed, scene).await {
+    match crate::live::LiveServer::start(&crate::live::bind_address(addr), clock, feed, scene, person).await {
         Ok(server) => {
             eprintln!("swarm: live view at http://{}/", server.addr);
             Some(server)

@@ -13,13 +13,14 @@ use super::check::{self, Checked};
 use super::key::Key;
 use super::raw::RawPoint;
 use crate::scenario::RobotSpec;
-use crate::world::tasks::TaskRun;
+use crate::world::tasks::{Player, TaskRun};
 use crate::world::Motion;
 
 const ROBOTS: [&str; 4] = ["fixed", "reactive", "bayesian_predictive", "oracle_predictive"];
 const SOLVERS: [&str; 2] = ["milp", "exhaustive"];
 const CHOICES: [&str; 2] = ["team", "distance"];
 const MOTIONS: [&str; 3] = ["bezier", "straight", "boltzmann"];
+const PLAYERS: [&str; 3] = ["simulated", "web", "replay"];
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -37,6 +38,11 @@ pub(crate) struct RawTasks {
     pub joint: Vec<RawPoint>,
     pub inference: Option<RawInference>,
     pub person_model: Option<RawPersonModel>,
+    /// Who picks the person's next task: "simulated" (default), "web" (a
+    /// person clicking in the live page; needs `--live`), "replay".
+    pub player: Option<String>,
+    /// replay: `[step, task]` pairs, as `tasks_choices.csv` has them.
+    pub choices: Option<Vec<[i64; 2]>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -123,6 +129,7 @@ pub(crate) fn tasks(key: &Key, raw: &RawTasks, robots: &mut [RobotSpec], grid: &
     }
     let inference = inference(&key.field("inference"), raw.inference.as_ref())?;
     let person = person_model(&key.field("person_model"), raw.person_model.as_ref())?;
+    let player = player(key, raw, tasks.len())?;
     robots[0].planned = true;
     Ok(TaskRun {
         robot,
@@ -135,7 +142,34 @@ pub(crate) fn tasks(key: &Key, raw: &RawTasks, robots: &mut [RobotSpec], grid: &
         side,
         tasks,
         person,
+        player,
     })
+}
+
+fn player(key: &Key, raw: &RawTasks, tasks: usize) -> Checked<Player> {
+    let kind = raw.player.as_deref().unwrap_or("simulated");
+    if !PLAYERS.contains(&kind) {
+        return Err(check::unknown(&key.field("player"), "player", kind, &PLAYERS));
+    }
+    check::only(key, "player", kind, &[("choices", raw.choices.is_some())], if kind == "replay" { &["choices"] } else { &[] })?;
+    match kind {
+        "web" => Ok(Player::Web),
+        "replay" => {
+            let list = raw.choices.as_ref().ok_or_else(|| key.field("choices").problem("a replay needs the person's choices"))?;
+            let mut out = Vec::with_capacity(list.len());
+            for (i, &[step, task]) in list.iter().enumerate() {
+                let k = key.field("choices").index(i);
+                let step = check::int_in(&k, step, 1, i64::from(u32::MAX))? as u32;
+                let task = check::int_in(&k, task, 0, tasks as i64 - 1)? as usize;
+                if out.last().is_some_and(|&(s, _)| s >= step) {
+                    return Err(k.problem(format!("steps rise from choice to choice, got step {step} after {}", out.last().map_or(0, |c: &(u32, usize)| c.0))));
+                }
+                out.push((step, task));
+            }
+            Ok(Player::Replay(out))
+        }
+        _ => Ok(Player::Simulated),
+    }
 }
 
 fn inference(key: &Key, raw: Option<&RawInference>) -> Checked<InferenceSpec> {

@@ -11,6 +11,7 @@ use crate::links::{Network, Topology};
 use crate::scenario::{ClockMode, Prior};
 
 mod links;
+mod player;
 mod literal;
 mod truth;
 use crate::world::Motion;

@@ -12,9 +12,12 @@
 //! grid, the agents, the obstacles' shapes, the links the topology can
 //! have); `GET /api/events` the frames ([`feed`]); `POST /api/ctl` an
 //! action as JSON (serde's form of `Action`, e.g. `{"LinkDown": {"a": 0,
-//! "b": 1, "oneway": false}}` or `"Heal"`), answered as `swarm ctl` prints.
+//! "b": 1, "oneway": false}}` or `"Heal"`), answered as `swarm ctl` prints;
+//! `POST /api/person` the task a person playing a task run clicked
+//! ([`person`]).
 
 pub mod feed;
+pub mod person;
 
 use std::convert::Infallible;
 use std::net::SocketAddr;
@@ -31,7 +34,9 @@ use protocol::control::{Action, ControlReply, ControlRequest};
 use serde_json::{json, Value};
 
 use crate::supervise::ClockInput;
+use crate::world::web_person::WebPerson;
 pub use feed::{Feed, LiveFrames};
+pub use person::web_person;
 
 /// The page: HTML, CSS and JS in one file.
 const PAGE: &str = include_str!("page.html");
@@ -41,6 +46,7 @@ struct App {
     clock: Sender<ClockInput>,
     feed: Feed,
     scene: Arc<Value>,
+    person: Option<WebPerson>,
 }
 
 /// Serves until dropped.
@@ -57,15 +63,22 @@ impl Drop for LiveServer {
 
 impl LiveServer {
     /// Binds `addr` (port 0: any free port) and serves the page there.
-    pub async fn start(addr: &str, clock: Sender<ClockInput>, feed: Feed, scene: Value) -> std::io::Result<Self> {
+    pub async fn start(
+        addr: &str,
+        clock: Sender<ClockInput>,
+        feed: Feed,
+        scene: Value,
+        person: Option<WebPerson>,
+    ) -> std::io::Result<Self> {
         let listener = tokio::net::TcpListener::bind(addr).await?;
         let addr = listener.local_addr()?;
-        let app = App { clock, feed, scene: Arc::new(scene) };
+        let app = App { clock, feed, scene: Arc::new(scene), person };
         let router = Router::new()
             .route("/", get(page))
             .route("/api/scene", get(scene_json))
             .route("/api/events", get(events))
             .route("/api/ctl", post(ctl))
+            .route("/api/person", post(person::choose))
             .with_state(app);
         let task = tokio::spawn(async move {
             if let Err(e) = axum::serve(listener, router).await {

@@ -93,6 +93,8 @@ pub struct Parts<'o> {
     /// Ask for every agent's PDFs at every step (`--live` shows them); the
     /// record still holds only those of `record.pdf_steps`.
     pub all_pdfs: bool,
+    /// A task run's web player: the clicks from the live page.
+    pub web_person: Option<crate::world::web_person::WebPerson>,
 }
 
 pub struct Clock<'a, 'o> {
@@ -171,8 +173,8 @@ pub fn limits(n_agents: usize, scenario: &Scenario) -> TransportLimits {
 impl<'a, 'o> Clock<'a, 'o> {
     pub fn new(scenario: &'a Scenario, parts: Parts<'o>) -> Result<Self, ClockError> {
         let n = scenario.n_robots();
-        let Parts { swarm, bus, record, inputs, supervisor, period, observers, transport, all_pdfs } = parts;
-        let tasks = tasks::task_world(scenario, &record)?;
+        let Parts { swarm, bus, record, inputs, supervisor, period, observers, transport, all_pdfs, web_person } = parts;
+        let tasks = tasks::task_world(scenario, &record, web_person)?;
         Ok(Self {
             scenario,
             swarm,

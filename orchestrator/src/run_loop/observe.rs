@@ -32,6 +32,8 @@ pub struct StepView<'a> {
     pub baseline: &'a [Estimate],
     /// What each planned robot chose, as the loop checked it.
     pub planned: &'a [Planned<'a>],
+    /// A task run as the live page draws it (only under `--live`).
+    pub tasks: Option<&'a serde_json::Value>,
 }
 
 /// A planned robot's step, checked against the truth by the loop.

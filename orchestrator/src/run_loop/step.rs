@@ -20,7 +20,7 @@ impl Clock<'_, '_> {
     /// Applies what takes effect at `k` and computes the links of step `k`.
     pub(super) fn begin_step(&mut self, k: Step) -> Result<LinkSet, ClockError> {
         self.apply_due(k)?;
-        self.prepare_tasks();
+        self.prepare_tasks(k)?;
         for event in std::mem::take(&mut self.pending.taking_effect) {
             self.record.event(k, "control", event)?;
         }
@@ -68,7 +68,8 @@ impl Clock<'_, '_> {
         let state = self.world.state(k);
         let baseline = self.cf.step(k, reports, &state);
         let planned = self.planned(reports, &state);
-        let view = StepView { k, state: &state, links, reports, baseline: &baseline, planned: &planned };
+        let tasks = self.live_tasks(reports);
+        let view = StepView { k, state: &state, links, reports, baseline: &baseline, planned: &planned, tasks: tasks.as_ref() };
         for observer in &mut self.observers {
             observer.step(&view, &mut self.record)?;
         }

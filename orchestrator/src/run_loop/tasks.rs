@@ -11,10 +11,17 @@ use super::{Clock, ClockError};
 use crate::world::tasks::TaskWorld;
 
 impl Clock<'_, '_> {
-    pub(super) fn prepare_tasks(&mut self) {
+    pub(super) fn prepare_tasks(&mut self, k: Step) -> Result<(), ClockError> {
         if let Some(t) = self.tasks.as_mut() {
-            t.prepare();
+            t.prepare(k)?;
         }
+        Ok(())
+    }
+
+    /// The task run as the live page draws it (only when it is served).
+    pub(super) fn live_tasks(&self, reports: &BTreeMap<AgentId, Report>) -> Option<serde_json::Value> {
+        let t = self.tasks.as_ref().filter(|_| self.all_pdfs)?;
+        Some(t.live_json(reports.get(&0).and_then(|r| r.teamwork.as_deref())))
     }
 
     /// Step `k`'s end for a task run; the robot (agent 0) is driven where
@@ -29,6 +36,10 @@ impl Clock<'_, '_> {
 }
 
 /// The task world of `scenario`, its files in the record's folder.
-pub(super) fn task_world(scenario: &crate::scenario::Scenario, record: &record::Record) -> Result<Option<TaskWorld>, ClockError> {
-    Ok(scenario.tasks.as_ref().map(|t| TaskWorld::new(t, scenario.seed, record.dir())).transpose()?)
+pub(super) fn task_world(
+    scenario: &crate::scenario::Scenario,
+    record: &record::Record,
+    web: Option<crate::world::web_person::WebPerson>,
+) -> Result<Option<TaskWorld>, ClockError> {
+    Ok(scenario.tasks.as_ref().map(|t| TaskWorld::new(t, scenario.seed, record.dir(), web)).transpose()?)
 }

@@ -10,6 +10,7 @@ pub mod obstacle;
 pub mod people;
 pub mod tasks;
 pub mod truth;
+pub mod web_person;
 
 use protocol::{Pose, Step, Vec2};
 

@@ -17,12 +17,14 @@ use protocol::teamwork::{
     TeamworkReport, TeamworkSpec, TeamworkTick,
 };
 use protocol::{Pose, Step, Vec2};
-use record::tasks::{BeliefRow, DoneRow, PathRow, PlanRow, TasksRecord};
+use record::tasks::{BeliefRow, ChoiceRow, DoneRow, PathRow, PlanRow, TasksRecord};
 use record::{Record, RecordError};
 use serde_json::{json, Value};
 use teamwork::person::{Person, PersonModel};
 use teamwork::world::{DoneBy, Tasks};
 use teamwork::{Layout, Task, TaskKind, P2};
+
+use super::web_person::WebPerson;
 
 /// Slack on the reach check for rounding.
 const REACH_SLACK: f64 = 1e-9;
@@ -40,6 +42,29 @@ pub struct TaskRun {
     pub side: f64,
     pub tasks: Vec<TaskSpec>,
     pub person: PersonModel,
+    pub player: Player,
+}
+
+/// Who picks the person's next task (`[tasks] player`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Player {
+    /// `person_model`'s Boltzmann policy.
+    Simulated,
+    /// A person clicking tasks in the live page ([`WebPerson`]); until the
+    /// first click, and after reaching a task until the next, it stands.
+    Web,
+    /// The `(step, task)` choices of a recorded run, taken at those steps.
+    Replay(Vec<(Step, usize)>),
+}
+
+impl Player {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Player::Simulated => "simulated",
+            Player::Web => "web",
+            Player::Replay(_) => "replay",
+        }
+    }
 }
 
 impl TaskRun {
@@ -97,6 +122,7 @@ impl TaskRun {
             })).collect::<Vec<_>>(),
             "inference": { "beta": i.beta, "gamma": i.gamma, "reward": i.reward, "cost": i.cost, "headings": i.headings },
             "person_model": serde_json::to_value(self.person).unwrap_or(Value::Null),
+            "player": self.player.name(),
         })
     }
 }
@@ -129,14 +155,27 @@ pub struct TaskWorld {
     robot: P2,
     file: TasksRecord,
     counts: Counts,
+    /// `Player::Web`: the clicks from the live page.
+    web: Option<WebPerson>,
+    /// `Player::Replay`: the choices not yet taken.
+    replay: std::collections::VecDeque<(Step, usize)>,
+    /// The robot's last plan (person's, robot's), for the live page.
+    plan: Option<(Vec<u16>, Vec<u16>)>,
 }
 
 impl TaskWorld {
     /// The world at step 1; its files in `dir`. The person's draws are
-    /// seeded from the run seed.
-    pub fn new(run: &TaskRun, seed: u64, dir: &Path) -> Result<Self, RecordError> {
+    /// seeded from the run seed. `web` carries the clicks of a web player.
+    pub fn new(run: &TaskRun, seed: u64, dir: &Path, web: Option<WebPerson>) -> Result<Self, RecordError> {
         let layout = run.layout();
+        let replay = match &run.player {
+            Player::Replay(c) => c.iter().copied().collect(),
+            _ => Default::default(),
+        };
         Ok(Self {
+            web: web.filter(|_| run.player == Player::Web),
+            replay,
+            plan: None,
             person: Person::new(run.person, layout.person, seed),
             robot: layout.robot,
             tasks: Tasks::new(&layout),
@@ -147,12 +186,60 @@ impl TaskWorld {
         })
     }
 
-    /// Before step `k`'s tick: the person picks a task if it has none.
-    pub fn prepare(&mut self) {
-        if self.person.goal.is_none_or(|g| self.tasks.is_done(g)) {
+    /// Before step `k`'s tick: the person picks a task if it has none (a
+    /// simulated one), or takes the task clicked or replayed for `k`.
+    pub fn prepare(&mut self, k: Step) -> Result<(), RecordError> {
+        if self.person.goal.is_some_and(|g| self.tasks.is_done(g)) {
             self.person.clear_goal();
-            self.person.choose(&self.layout, &self.tasks.remaining(), self.robot);
         }
+        let choice = match &self.run.player {
+            Player::Simulated if self.person.goal.is_none() => {
+                self.person.choose(&self.layout, &self.tasks.remaining(), self.robot)
+            }
+            Player::Simulated => None,
+            // The clock checks again: the task may be done since the click.
+            Player::Web => self.web.as_ref().and_then(WebPerson::take).filter(|&j| !self.tasks.is_done(j)),
+            Player::Replay(_) => match self.replay.front() {
+                Some(&(step, j)) if step <= k => {
+                    self.replay.pop_front();
+                    (!self.tasks.is_done(j)).then_some(j)
+                }
+                _ => None,
+            },
+        };
+        if let Some(j) = choice {
+            if self.run.player != Player::Simulated {
+                self.person.set_goal(&self.layout, j);
+            }
+            let task = u16::try_from(j).unwrap_or(u16::MAX);
+            self.file.choice(&ChoiceRow { step: k, task, by: self.run.player.name().into() })?;
+        }
+        Ok(())
+    }
+
+    /// What the live page draws of the run: the tasks (done or not), the
+    /// person's goal, the robot's belief over it and its plan (`report`:
+    /// the robot's report of the step).
+    pub fn live_json(&self, report: Option<&TeamworkReport>) -> Value {
+        json!({
+            "player": self.run.player.name(),
+            "side": self.layout.side,
+            "tasks": self.layout.tasks.iter().enumerate().map(|(j, t)| json!({
+                "id": j, "at": [t.at.x, t.at.y],
+                "kind": if t.kind == TaskKind::Joint { "joint" } else { "one" },
+                "done": self.tasks.is_done(j),
+            })).collect::<Vec<_>>(),
+            "person": [self.person.at.x, self.person.at.y],
+            "robot": [self.robot.x, self.robot.y],
+            "person_goal": self.person.goal,
+            "robot_goal": report.and_then(|r| r.goal),
+            "belief": report.map(|r| r.belief.clone()),
+            "plan": report
+                .and_then(|r| r.change.as_ref())
+                .map(|c| (&c.person, &c.robot))
+                .or(self.plan.as_ref().map(|(h, r)| (h, r)))
+                .map(|(h, r)| json!({ "person": h, "robot": r })),
+        })
     }
 
     pub fn tick(&self) -> TeamworkTick {
@@ -208,6 +295,7 @@ impl TaskWorld {
             }
             if let Some(c) = &r.change {
                 self.counts.plans += 1;
+                self.plan = Some((c.person.clone(), c.robot.clone()));
                 let ids = |v: &[u16]| v.iter().map(u16::to_string).collect::<Vec<_>>().join(" ");
                 self.file.plan(&PlanRow {
                     step: k,
@@ -267,6 +355,9 @@ impl TaskWorld {
         }
         if now.iter().any(|&(j, _)| Some(j) == self.person.goal) {
             self.person.clear_goal();
+        }
+        if let Some(web) = &self.web {
+            web.publish(&(0..self.layout.tasks.len()).map(|j| self.tasks.is_done(j)).collect::<Vec<_>>());
         }
         self.file.flush()?;
         if k == 1 || !now.is_empty() {
