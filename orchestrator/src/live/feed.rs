@@ -115,6 +115,20 @@ impl Observer for LiveFrames {
                 json!({ "target": e.target, "map": [e.map.x, e.map.y], "error": error, "entropy": e.entropy })
             })
             .collect();
+        // Each person's true position and each robot's estimates of it
+        // (chapter 5), like the targets' and the agents' estimates.
+        let people: Vec<Value> = s.people.iter().filter_map(|samples| samples.last()).map(|p| json!([p.x, p.y])).collect();
+        let person_estimates: Vec<Value> = v
+            .reports
+            .iter()
+            .flat_map(|(agent, r)| r.people.iter().map(move |pr| (agent, pr)))
+            .flat_map(|(agent, pr)| {
+                pr.estimates.iter().map(move |e| {
+                    let error = s.people.get(usize::from(pr.person)).and_then(|t| t.last()).map(|t| (e.state[0] - t.x).hypot(e.state[2] - t.y));
+                    json!({ "agent": agent, "person": pr.person, "estimator": e.estimator.name(), "at": [e.state[0], e.state[2]], "error": error })
+                })
+            })
+            .collect();
         let frame = json!({
             "step": v.k,
             "steps": self.steps,
@@ -125,6 +139,9 @@ impl Observer for LiveFrames {
             "live": v.reports.keys().collect::<Vec<_>>(),
             "agents": agents,
             "cf": cf,
+            "tasks": v.tasks,
+            "people": people,
+            "person_estimates": person_estimates,
         });
         self.feed.publish(frame.to_string());
         Ok(())
