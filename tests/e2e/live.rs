@@ -20,7 +20,7 @@ use serde_json::{json, Value};
 use crate::common::*;
 
 /// One HTTP/1.1 request with a JSON body; the JSON of the reply.
-fn http(port: u16, method: &str, path: &str, body: Option<&Value>) -> Value {
+pub(crate) fn http(port: u16, method: &str, path: &str, body: Option<&Value>) -> Value {
     let mut stream = TcpStream::connect(("127.0.0.1", port)).expect("chromedriver listens");
     stream.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
     let body = body.map(|b| b.to_string()).unwrap_or_default();
@@ -79,14 +79,14 @@ fn unchunk(mut rest: &str) -> String {
     out
 }
 
-struct Browser {
+pub(crate) struct Browser {
     port: u16,
     session: String,
     driver: Child,
 }
 
 impl Browser {
-    fn start(profile: &Path) -> Self {
+    pub(crate) fn start(profile: &Path) -> Self {
         let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
         let driver = Command::new("/usr/bin/chromedriver")
             .arg(format!("--port={port}"))
@@ -110,27 +110,27 @@ impl Browser {
         Browser { port, session, driver }
     }
 
-    fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
+    pub(crate) fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
         let reply = http(self.port, method, &format!("/session/{}{path}", self.session), body.as_ref());
         reply["value"].clone()
     }
 
     /// The first element matching `css`, if there is one.
-    fn find(&self, css: &str) -> Option<String> {
+    pub(crate) fn find(&self, css: &str) -> Option<String> {
         let v = self.call("POST", "/element", Some(json!({ "using": "css selector", "value": css })));
         v.as_object()?.values().next()?.as_str().map(str::to_owned)
     }
 
-    fn count(&self, css: &str) -> usize {
+    pub(crate) fn count(&self, css: &str) -> usize {
         let v = self.call("POST", "/elements", Some(json!({ "using": "css selector", "value": css })));
         v.as_array().map_or(0, Vec::len)
     }
 
-    fn text(&self, css: &str) -> String {
+    pub(crate) fn text(&self, css: &str) -> String {
         self.find(css).map(|e| self.call("GET", &format!("/element/{e}/text"), None).as_str().unwrap_or("").to_owned()).unwrap_or_default()
     }
 
-    fn attr(&self, css: &str, name: &str) -> String {
+    pub(crate) fn attr(&self, css: &str, name: &str) -> String {
         self.find(css)
             .map(|e| self.call("GET", &format!("/element/{e}/attribute/{name}"), None).as_str().unwrap_or("").to_owned())
             .unwrap_or_default()
@@ -139,7 +139,7 @@ impl Browser {
     /// Clicks `css`. A moving robot's link can cross another's for a
     /// while; the driver then refuses the click (nothing is clicked) and
     /// it is tried again once they have moved apart.
-    fn click(&self, css: &str) {
+    pub(crate) fn click(&self, css: &str) {
         let start = std::time::Instant::now();
         loop {
             let e = self.find(css).unwrap_or_else(|| panic!("no {css} on the page"));
@@ -161,7 +161,7 @@ impl Browser {
         a.is_some() && a == b && self.find(css) == a
     }
 
-    fn step(&self) -> u32 {
+    pub(crate) fn step(&self) -> u32 {
         self.text("#step").trim().parse().unwrap_or(0)
     }
 }
