@@ -42,7 +42,8 @@ pub(crate) struct RawTasks {
     /// person clicking in the live page; needs `--live`), "replay".
     pub player: Option<String>,
     /// replay: `[step, task]` pairs, as `tasks_choices.csv` has them.
-    pub choices: Option<Vec<[i64; 2]>>,
+    /// (A list, not `[i64; 2]`: serde's arrays take a longer list's head.)
+    pub choices: Option<Vec<Vec<i64>>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -157,8 +158,11 @@ fn player(key: &Key, raw: &RawTasks, tasks: usize) -> Checked<Player> {
         "replay" => {
             let list = raw.choices.as_ref().ok_or_else(|| key.field("choices").problem("a replay needs the person's choices"))?;
             let mut out = Vec::with_capacity(list.len());
-            for (i, &[step, task]) in list.iter().enumerate() {
+            for (i, pair) in list.iter().enumerate() {
                 let k = key.field("choices").index(i);
+                let &[step, task] = pair.as_slice() else {
+                    return Err(k.problem(format!("a choice is [step, task], got {} numbers", pair.len())));
+                };
                 let step = check::int_in(&k, step, 1, i64::from(u32::MAX))? as u32;
                 let task = check::int_in(&k, task, 0, tasks as i64 - 1)? as usize;
                 if out.last().is_some_and(|&(s, _)| s >= step) {

@@ -35,5 +35,6 @@ fn players_parse_and_refuse_what_does_not_fit() {
     refused(&with_player("player = \"replay\"\nchoices = [[1, 5]]"), "tasks.choices[0]", "from 0 to 4");
     refused(&with_player("player = \"replay\"\nchoices = [[0, 1]]"), "tasks.choices[0]", "from 1 to");
     refused(&with_player("player = \"replay\"\nchoices = [[3, 1], [3, 2]]"), "tasks.choices[1]", "steps rise");
-    refused(&with_player("player = \"replay\"\nchoices = [[3, 1, 2]]"), "tasks.choices", "");
+    refused(&with_player("player = \"replay\"\nchoices = [[3, 1, 2]]"), "tasks.choices[0]", "[step, task], got 3 numbers");
+    refused(&with_player("player = \"replay\"\nchoices = [[3]]"), "tasks.choices[0]", "got 1 numbers");
 }
