@@ -36,7 +36,11 @@ fn env_list(name: &str, default: &[usize]) -> Vec<usize> {
 /// `(problem, incumbent)` per layout of `n` tasks, for `case`.
 fn cases(n: usize, case: &str) -> Vec<(Problem, Option<JointPlan>)> {
     let layouts = env_list("ALLOC_LAYOUTS", &[10])[0] as u64;
-    let gen = LayoutGen { tasks: (n, n), one_agent: (n / 2, n / 2), ..LayoutGen::default() };
+    let gen = LayoutGen {
+        tasks: (n, n),
+        one_agent: (n / 2, n / 2),
+        ..LayoutGen::default()
+    };
     (0..layouts)
         .map(|seed| {
             let l = gen.draw(seed);
@@ -54,7 +58,9 @@ fn cases(n: usize, case: &str) -> Vec<(Problem, Option<JointPlan>)> {
             let best = teamwork::exhaustive::solve(&p).expect("a layout has a plan");
             // A deviation: the person heads for a task the plan does not
             // give it first (cycling through them by seed).
-            let other: Vec<usize> = (0..n).filter(|&j| best.plan.person.first() != Some(&j)).collect();
+            let other: Vec<usize> = (0..n)
+                .filter(|&j| best.plan.person.first() != Some(&j))
+                .collect();
             p.person_first = Some(other[seed as usize % other.len()]);
             let inc = p.repaired(&best.plan);
             (p, inc)
@@ -66,9 +72,17 @@ type Solve = fn(&Problem, Option<&JointPlan>) -> f64;
 
 fn solvers() -> [(&'static str, Solve); 3] {
     [
-        ("allocate_milp", |p, i| allocate_from(p, Solver::Milp, i).expect("solves").makespan),
-        ("milp", |p, i| milp::solve_from(p, i).expect("solves").makespan),
-        ("exhaustive", |p, i| allocate_from(p, Solver::Exhaustive, i).expect("solves").makespan),
+        ("allocate_milp", |p, i| {
+            allocate_from(p, Solver::Milp, i).expect("solves").makespan
+        }),
+        ("milp", |p, i| {
+            milp::solve_from(p, i).expect("solves").makespan
+        }),
+        ("exhaustive", |p, i| {
+            allocate_from(p, Solver::Exhaustive, i)
+                .expect("solves")
+                .makespan
+        }),
     ]
 }
 

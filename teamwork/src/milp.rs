@@ -384,7 +384,9 @@ pub fn solve_with(
                 }
             } else {
                 model = model.with(constraint!(c[j] >= arrival(PERSON, j) + arrival(ROBOT, j)));
-                model = model.with(constraint!(departure(PERSON, j) + departure(ROBOT, j) == c[j]));
+                model = model.with(constraint!(
+                    departure(PERSON, j) + departure(ROBOT, j) == c[j]
+                ));
             }
         }
     }

@@ -124,7 +124,9 @@ impl Problem {
                 TaskKind::Joint => {
                     let first_joint = |r: &[usize]| {
                         r.iter()
-                            .position(|&j| self.tasks.get(j).is_some_and(|t| t.kind == TaskKind::Joint))
+                            .position(|&j| {
+                                self.tasks.get(j).is_some_and(|t| t.kind == TaskKind::Joint)
+                            })
                             .unwrap_or(r.len())
                     };
                     if out.robot.get(first_joint(&out.robot)) != Some(&f) {
@@ -142,7 +144,9 @@ impl Problem {
     /// in it are dropped).
     pub fn from_ids(&self, plan: &JointPlan) -> JointPlan {
         let index = |v: &[usize]| -> Vec<usize> {
-            v.iter().filter_map(|id| self.ids.iter().position(|i| i == id)).collect()
+            v.iter()
+                .filter_map(|id| self.ids.iter().position(|i| i == id))
+                .collect()
         };
         JointPlan {
             person: index(&plan.person),

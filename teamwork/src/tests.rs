@@ -171,7 +171,11 @@ fn milp_equals_exhaustive_search() {
 #[test]
 fn milp_equals_exhaustive_search_at_seven_tasks_and_from_a_repaired_plan() {
     let check = |p: &Problem, m: &crate::plan::Allocation, e: f64, what: &str| {
-        assert!((m.makespan - e).abs() < 1e-6, "{what}: MILP {} exhaustive {e}", m.makespan);
+        assert!(
+            (m.makespan - e).abs() < 1e-6,
+            "{what}: MILP {} exhaustive {e}",
+            m.makespan
+        );
         assert_eq!(p.makespan(&m.plan), Some(m.makespan), "{what}");
         if let Some(f) = p.person_first {
             assert_eq!(m.plan.person.first(), Some(&f), "{what}");
@@ -192,7 +196,12 @@ fn milp_equals_exhaustive_search_at_seven_tasks_and_from_a_repaired_plan() {
                 let inc = p.repaired(&free.plan);
                 assert!(first.is_none() || inc.is_some());
                 let m = milp::solve_from(&p, inc.as_ref()).unwrap();
-                check(&p, &m, e, &format!("7 tasks, n1 {n1} seed {seed} first {first:?}"));
+                check(
+                    &p,
+                    &m,
+                    e,
+                    &format!("7 tasks, n1 {n1} seed {seed} first {first:?}"),
+                );
             }
         }
     }
@@ -212,7 +221,12 @@ fn milp_equals_exhaustive_search_at_seven_tasks_and_from_a_repaired_plan() {
                 let p = problem(&l, first);
                 let e = exhaustive::solve(&p).unwrap().makespan;
                 let (m, _) = milp::solve_with(&p, None, &flow).unwrap();
-                check(&p, &m, e, &format!("time flow, n {n} seed {seed} first {first:?}"));
+                check(
+                    &p,
+                    &m,
+                    e,
+                    &format!("time flow, n {n} seed {seed} first {first:?}"),
+                );
             }
         }
     }
@@ -240,7 +254,9 @@ fn a_repaired_plan_starts_the_person_on_the_first_task() {
         // A plan that misses a task is not repaired into one.
         let mut short = old.clone();
         short.person.pop();
-        short.robot.retain(|j| !old.person.last().is_some_and(|l| l == j));
+        short
+            .robot
+            .retain(|j| !old.person.last().is_some_and(|l| l == j));
         assert_eq!(problem(&l, None).repaired(&short), None);
     }
     assert!(repaired >= 300);
