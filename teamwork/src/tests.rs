@@ -256,7 +256,7 @@ fn a_repaired_plan_starts_the_person_on_the_first_task() {
         short.person.pop();
         short
             .robot
-            .retain(|j| !old.person.last().is_some_and(|l| l == j));
+            .retain(|j| old.person.last().is_none_or(|l| l != j));
         assert_eq!(problem(&l, None).repaired(&short), None);
     }
     assert!(repaired >= 300);
