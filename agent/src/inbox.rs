@@ -42,7 +42,7 @@ pub fn sort(arrivals: Vec<Arrival>, tick: &Tick, ctx: &Context, clock: ClockMode
     let mut accepted: Vec<Accepted> = Vec::new();
     let mut held = Vec::new();
     for arrival in arrivals {
-        match gate(&arrival, tick, ctx, clock) {
+        match gate(arrival.owner, &arrival.bytes, tick, ctx, clock) {
             Gate::Open => {}
             Gate::Held => {
                 held.push(arrival);
@@ -129,9 +129,9 @@ enum Gate {
 /// Sorts an arrival on its header, before the cost of a decode: most of
 /// what a robot hears in a large swarm came over a link that is down, and
 /// a decode per held message per look is wasted work.
-fn gate(arrival: &Arrival, tick: &Tick, ctx: &Context, clock: ClockMode) -> Gate {
-    let Ok(header) = peek_agent_header(&arrival.bytes) else { return Gate::Open };
-    if check_header(&header, ctx, arrival.owner).is_err() {
+fn gate(owner: AgentId, bytes: &[u8], tick: &Tick, ctx: &Context, clock: ClockMode) -> Gate {
+    let Ok(header) = peek_agent_header(bytes) else { return Gate::Open };
+    if check_header(&header, ctx, owner).is_err() {
         return Gate::Open;
     }
     let past = match clock {
@@ -140,11 +140,17 @@ fn gate(arrival: &Arrival, tick: &Tick, ctx: &Context, clock: ClockMode) -> Gate
     };
     if header.step == tick.header.step {
         Gate::Held
-    } else if past && !tick.links_in.contains(&arrival.owner) {
+    } else if past && !tick.links_in.contains(&owner) {
         Gate::LinkDown
     } else {
         Gate::Open
     }
+}
+
+/// Whether [`sort`] would drop these bytes from `owner`, on their header
+/// alone, as sent over a link that was down: they need not be kept.
+pub fn over_a_down_link(owner: AgentId, bytes: &[u8], tick: &Tick, ctx: &Context, clock: ClockMode) -> bool {
+    matches!(gate(owner, bytes, tick, ctx, clock), Gate::LinkDown)
 }
 
 /// What an arrival during the rounds of step `tick.header.step` is.
@@ -217,6 +223,27 @@ mod tests {
 
     fn arrival(owner: AgentId, bytes: Vec<u8>) -> Arrival {
         Arrival { owner, bytes }
+    }
+
+    /// The drop before the copy is the drop `sort` makes, and only that:
+    /// each of the arrivals below is dropped uncopied exactly when sorting
+    /// it alone counts it under `link_down`.
+    #[test]
+    fn what_is_dropped_uncopied_is_what_sort_drops_as_link_down() {
+        let cases = [
+            (2, message(SWARM, 2, 4, 2), true),       // past step, link down
+            (1, message(SWARM, 1, 4, 1), false),      // past step, link up
+            (2, message(SWARM, 2, 5, 2), false),      // this step: held
+            (2, vec![0xde, 0xad], false),             // garbage: decoded, refused
+            (2, message(SwarmId(8), 2, 4, 2), false), // foreign: counted as such
+        ];
+        for (i, (owner, bytes, down)) in cases.into_iter().enumerate() {
+            let t = tick(5, vec![1]);
+            assert_eq!(over_a_down_link(owner, &bytes, &t, &ctx(), ClockMode::Lockstep), down, "case {i}");
+            let mut stats = Inbox::default();
+            sort(vec![arrival(owner, bytes)], &t, &ctx(), ClockMode::Lockstep, &mut stats);
+            assert_eq!(stats.link_down == 1, down, "case {i}: {stats:?}");
+        }
     }
 
     #[test]

@@ -119,14 +119,21 @@ impl Agent {
         Header { swarm: self.spec.swarm, sender: self.spec.agent, step }
     }
 
-    /// One step: `arrivals` is everything that came in since the last one;
-    /// `transport` carries the rounds of estimators that have them.
-    pub fn step(&mut self, tick: &Tick, arrivals: Vec<Arrival>, transport: &mut dyn Transport) -> Result<StepOutput, StepFailure> {
+    /// One step: what came in since the last one is taken from
+    /// `transport`, which also carries the rounds of estimators that have
+    /// them.
+    pub fn step(&mut self, tick: &Tick, transport: &mut dyn Transport) -> Result<StepOutput, StepFailure> {
         let k = tick.header.step;
         let mut stats = Inbox::default();
 
-        // Receive: what the links delivered, gated by the inbox.
-        let mut arrivals = arrivals;
+        // Receive: what the links delivered, gated by the inbox. What came
+        // over a link that was down is dropped on its header, uncopied.
+        let (ctx, clock) = (&self.ctx, self.spec.clock);
+        let mut arrivals = transport.drain_peers_kept(&mut |owner, bytes| {
+            let down = inbox::over_a_down_link(owner, bytes, tick, ctx, clock);
+            stats.link_down += u32::from(down);
+            !down
+        });
         arrivals.splice(0..0, std::mem::take(&mut self.held));
         let (missing, waited) = peer_wait::complete(&mut arrivals, tick, &self.spec, transport);
         self.waits.add(&missing, waited);
@@ -315,8 +322,7 @@ fn steps(agent: &mut Agent, transport: &mut dyn Transport) -> Result<Exit, RunEr
                 }
                 last_step = tick.header.step;
                 let _step = info_span!("step", k = tick.header.step).entered();
-                let arrivals = transport.drain_peers();
-                let out = match agent.step(&tick, arrivals, transport) {
+                let out = match agent.step(&tick, transport) {
                     Ok(out) => out,
                     Err(e) => {
                         warn!(step = tick.header.step, "step skipped: {e}");

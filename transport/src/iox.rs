@@ -363,9 +363,15 @@ pub fn send_bytes(publisher: &BytesPublisher, bytes: &[u8]) -> Result<(), SendEr
 /// Takes every sample waiting on `subscriber`, copying each out of shared
 /// memory. Receive failures end the drain; the caller counts what it got.
 pub fn drain(subscriber: &BytesSubscriber, mut each: impl FnMut(Vec<u8>)) {
+    drain_in_place(subscriber, |bytes| each(bytes.to_vec()));
+}
+
+/// [`drain`], each sample's bytes lent in place, in shared memory: what
+/// `each` does not copy is never copied.
+pub fn drain_in_place(subscriber: &BytesSubscriber, mut each: impl FnMut(&[u8])) {
     loop {
         match subscriber.receive() {
-            Ok(Some(sample)) => each(sample.payload().to_vec()),
+            Ok(Some(sample)) => each(sample.payload()),
             Ok(None) => break,
             Err(e) => {
                 tracing::warn!("receive failed: {e:?}");

@@ -72,6 +72,15 @@ pub trait Transport {
     fn next_command(&mut self, timeout: Duration) -> Result<Wake, TransportError>;
     /// Everything that arrived from other agents since the last call.
     fn drain_peers(&mut self) -> Vec<Arrival>;
+    /// [`Transport::drain_peers`], keeping only what `keep(owner, bytes)`
+    /// keeps. Shared memory lends `keep` the bytes in place, so what it
+    /// drops is never copied: in a large swarm most of what a robot hears
+    /// came over a link that is down.
+    fn drain_peers_kept(&mut self, keep: &mut dyn FnMut(AgentId, &[u8]) -> bool) -> Vec<Arrival> {
+        let mut all = self.drain_peers();
+        all.retain(|a| keep(a.owner, &a.bytes));
+        all
+    }
     /// Sends this agent's message of the step on its own buffer service.
     fn broadcast(&mut self, bytes: &[u8]) -> Result<(), TransportError>;
     /// Sends a message to the orchestrator and wakes it.
@@ -101,6 +110,9 @@ impl<T: Transport + ?Sized> Transport for Box<T> {
     }
     fn drain_peers(&mut self) -> Vec<Arrival> {
         (**self).drain_peers()
+    }
+    fn drain_peers_kept(&mut self, keep: &mut dyn FnMut(AgentId, &[u8]) -> bool) -> Vec<Arrival> {
+        (**self).drain_peers_kept(keep)
     }
     fn broadcast(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
         (**self).broadcast(bytes)

@@ -184,9 +184,17 @@ impl Transport for IoxPorts {
     }
 
     fn drain_peers(&mut self) -> Vec<Arrival> {
+        self.drain_peers_kept(&mut |_, _| true)
+    }
+
+    fn drain_peers_kept(&mut self, keep: &mut dyn FnMut(AgentId, &[u8]) -> bool) -> Vec<Arrival> {
         let mut out = Vec::new();
         for (owner, sub) in &self.peers {
-            iox::drain(sub, |bytes| out.push(Arrival { owner: *owner, bytes }));
+            iox::drain_in_place(sub, |bytes| {
+                if keep(*owner, bytes) {
+                    out.push(Arrival { owner: *owner, bytes: bytes.to_vec() });
+                }
+            });
         }
         out
     }
