@@ -147,6 +147,16 @@ fn gate(owner: AgentId, bytes: &[u8], tick: &Tick, ctx: &Context, clock: ClockMo
     }
 }
 
+/// Whether these bytes from `owner` are of this step (sorted again at the
+/// next one) over a link that is down now (`tick.links_in_now`): the next
+/// step's [`sort`] drops them as sent over a link that was down, since
+/// its `links_in` are this step's links (with the robots that were not
+/// live now, who sent nothing). Only for an agent without rounds, which
+/// look at this step's messages within the step.
+pub fn early_over_a_down_link(owner: AgentId, bytes: &[u8], tick: &Tick, ctx: &Context, clock: ClockMode) -> bool {
+    matches!(gate(owner, bytes, tick, ctx, clock), Gate::Held) && !tick.links_in_now.contains(&owner)
+}
+
 /// Whether [`sort`] would drop these bytes from `owner`, on their header
 /// alone, as sent over a link that was down: they need not be kept.
 pub fn over_a_down_link(owner: AgentId, bytes: &[u8], tick: &Tick, ctx: &Context, clock: ClockMode) -> bool {
@@ -243,6 +253,23 @@ mod tests {
             let mut stats = Inbox::default();
             sort(vec![arrival(owner, bytes)], &t, &ctx(), ClockMode::Lockstep, &mut stats);
             assert_eq!(stats.link_down == 1, down, "case {i}: {stats:?}");
+        }
+    }
+
+    /// A message of this step from a robot not linked now: dropped now,
+    /// it is what the next step's sort would count as over a down link;
+    /// from a linked robot it is kept, and the next step accepts it.
+    #[test]
+    fn an_early_message_over_a_down_link_is_what_the_next_step_drops() {
+        let mut now = tick(5, vec![1]);
+        now.links_in_now = vec![1];
+        let next = tick(6, vec![1]); // the links of step 5
+        for (owner, down) in [(2, true), (1, false)] {
+            let bytes = message(SWARM, owner, 5, owner);
+            assert_eq!(early_over_a_down_link(owner, &bytes, &now, &ctx(), ClockMode::Lockstep), down);
+            let mut stats = Inbox::default();
+            let got = sort(vec![arrival(owner, bytes)], &next, &ctx(), ClockMode::Lockstep, &mut stats);
+            assert_eq!((stats.link_down == 1, got.accepted.len() == 1), (down, !down), "owner {owner}");
         }
     }
 

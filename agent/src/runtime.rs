@@ -6,7 +6,7 @@ use std::time::Duration;
 use protocol::agent_to_agent::{AgentMessage, Pair, Payload, TargetReading};
 use protocol::agent_to_orchestrator::{Estimate, Inbox, Report, Upward};
 use protocol::model::EstimatorKind;
-use protocol::orchestrator_to_agent::{AgentSpec, Command, Tick};
+use protocol::orchestrator_to_agent::{AgentSpec, ClockMode, Command, Tick};
 use protocol::validate::{check_command, Context};
 use protocol::{decode, encode, AgentId, Header, Step};
 use rand::rngs::StdRng;
@@ -48,6 +48,9 @@ pub struct Agent {
     estimators: Vec<Box<dyn Estimator>>,
     /// Messages that arrived early, for the next step.
     held: Vec<Arrival>,
+    /// Those that arrived early over a link that was down, dropped: the
+    /// next step counts them.
+    early_link_down: u32,
     /// The planner, for a robot that moves itself.
     mission: Option<Mission>,
     /// The robot of a task run (issue 16).
@@ -104,7 +107,7 @@ impl Agent {
         estimators.sort_by_key(|e| e.rounds() > 0);
         let mission = Mission::new(&spec, &grid)?;
         let teamwork = spec.teamwork.as_ref().map(crate::mission::teamwork::TeamworkMission::new);
-        Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new(), mission, teamwork, waits: Waits::default() })
+        Ok(Self { spec, grid, ctx, rng, estimators, held: Vec::new(), early_link_down: 0, mission, teamwork, waits: Waits::default() })
     }
 
     pub fn context(&self) -> &Context {
@@ -127,13 +130,26 @@ impl Agent {
         let mut stats = Inbox::default();
 
         // Receive: what the links delivered, gated by the inbox. What came
-        // over a link that was down is dropped on its header, uncopied.
+        // over a link that was down is dropped on its header, uncopied; so
+        // is what came early over a link that is down now (lockstep, whose
+        // next step is sure to judge it by this step's links, and without
+        // rounds, which would look at it), counted at the next step as it
+        // would have been, so that the record does not depend on when it came.
         let (ctx, clock) = (&self.ctx, self.spec.clock);
+        let drop_early = clock == ClockMode::Lockstep && self.estimators.iter().all(|e| e.rounds() == 0);
+        let mut early_down = 0;
         let mut arrivals = transport.drain_peers_kept(&mut |owner, bytes| {
-            let down = inbox::over_a_down_link(owner, bytes, tick, ctx, clock);
-            stats.link_down += u32::from(down);
-            !down
+            if inbox::over_a_down_link(owner, bytes, tick, ctx, clock) {
+                stats.link_down += 1;
+                false
+            } else if drop_early && inbox::early_over_a_down_link(owner, bytes, tick, ctx, clock) {
+                early_down += 1;
+                false
+            } else {
+                true
+            }
         });
+        stats.link_down += std::mem::replace(&mut self.early_link_down, early_down);
         arrivals.splice(0..0, std::mem::take(&mut self.held));
         let (missing, waited) = peer_wait::complete(&mut arrivals, tick, &self.spec, transport);
         self.waits.add(&missing, waited);
