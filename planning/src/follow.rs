@@ -21,6 +21,7 @@ use std::time::Instant;
 use nalgebra::{DMatrix, Vector2};
 
 use super::barrier::{margin, Obstacle};
+use super::follow_safety::{guard, Guard, Reach, Walls};
 use super::kinematics::{Robot, RobotState};
 use super::problem::Problem;
 use super::rollout::{V, X, Y};
@@ -45,6 +46,11 @@ pub struct FollowParams {
     pub obstacle_clearance: f64,
     /// Rounds of "solve, check, activate the violated obstacles".
     pub activation_rounds: u32,
+    /// Steps the safety layer (`follow_safety`) looks ahead.
+    pub guard_horizon: usize,
+    /// The fastest a person walks, m/s: how fast the safety layer's
+    /// reachable set grows (section 5.4.1's people walk 1-1.5 m/s).
+    pub person_speed: f64,
     pub sqp: SqpOptions,
 }
 
@@ -60,6 +66,10 @@ impl Default for FollowParams {
             safe: 1.0,
             obstacle_clearance: 0.3,
             activation_rounds: 3,
+            // As `Safety::for_robot` at 90 degrees per second: a half turn
+            // (4 steps) and two to drive off.
+            guard_horizon: 6,
+            person_speed: 1.5,
             sqp: SqpOptions::default(),
         }
     }
@@ -80,6 +90,8 @@ pub struct FollowPlan {
     pub active: Vec<usize>,
     /// Solves taken (1 + activation rounds that found a violation).
     pub solves: u32,
+    /// What the safety layer did (`Safe` when it had no reachable set).
+    pub guard: Guard,
 }
 
 struct Objective<'a> {
@@ -221,15 +233,17 @@ impl FollowPlanner {
     }
 
     /// One MPC step from `state`. `refs` holds the person at `i = 1..=N`
-    /// (shorter is padded with its last entry; empty holds still).
-    pub fn plan(&mut self, state: &RobotState, refs: &[PersonRef], obstacles: &[Obstacle]) -> FollowPlan {
+    /// (shorter is padded with its last entry; empty holds still). With
+    /// `reach`, the plan's first input passes the safety layer or is
+    /// replaced by what does (`follow_safety`).
+    pub fn plan(&mut self, state: &RobotState, refs: &[PersonRef], obstacles: &[Obstacle], reach: Option<&Reach>) -> FollowPlan {
         let t0 = Instant::now();
         let h = self.params.horizon.max(1);
         let finite = [state.x, state.y, state.theta, state.v].iter().all(|v| v.is_finite())
             && refs.iter().all(|r| r.position.iter().all(|v| v.is_finite()) && r.speed.is_finite());
         if refs.is_empty() || !finite {
             let plan = self.warm.fallback(&self.robot, state, FallbackReason::NonFinite, t0);
-            return FollowPlan { plan, active: Vec::new(), solves: 0 };
+            return FollowPlan { plan, active: Vec::new(), solves: 0, guard: Guard::Safe };
         }
         let refs: Vec<PersonRef> = (0..h).map(|i| refs[i.min(refs.len() - 1)]).collect();
         let start = self.warm.start(&self.robot, state);
@@ -262,12 +276,42 @@ impl FollowPlanner {
                 continue;
             }
             let verdict = if entered.is_empty() { warm::accept(&r) } else { Err(FallbackReason::ConstraintViolation) };
-            let plan = match verdict {
-                Ok(()) => self.warm.solved(&self.robot, state, r.inputs, r.objective, r.iterations, t0),
-                Err(reason) => self.warm.fallback(&self.robot, state, reason, t0),
+            let (inputs, reason) = match verdict {
+                Ok(()) => (r.inputs, None),
+                Err(reason) => {
+                    let shifted = self.warm.start(&self.robot, state);
+                    let ok = shifted.iter().all(|v| v.is_finite());
+                    (if ok { shifted } else { self.warm.stop(&self.robot, state) }, Some(reason))
+                }
             };
-            return FollowPlan { plan, active, solves };
+            let g = reach.map_or(Guard::Safe, |reach| {
+                let walls = Walls { obstacles, clearance: self.params.obstacle_clearance };
+                guard(&self.robot, state, &inputs, reach, walls, self.params.guard_horizon)
+            });
+            let plan = match (&g, reason) {
+                (Guard::Safe, None) => self.warm.solved(&self.robot, state, inputs, r.objective, r.iterations, t0),
+                (Guard::Safe, Some(reason)) => self.warm.fallback_with(&self.robot, state, inputs, reason, t0),
+                (Guard::Replaced { inputs, clearance }, _) => {
+                    let reason = FallbackReason::Evasive { predicted_clearance: *clearance };
+                    self.warm.fallback_with(&self.robot, state, self.horizon_of(inputs), reason, t0)
+                }
+                (Guard::Unavoidable { inputs, clearance }, _) => {
+                    let reason = FallbackReason::Unavoidable { predicted_clearance: *clearance };
+                    self.warm.fallback_with(&self.robot, state, self.horizon_of(inputs), reason, t0)
+                }
+            };
+            return FollowPlan { plan, active, solves, guard: g };
         }
+    }
+}
+
+impl FollowPlanner {
+    /// A manoeuvre cut or padded (last input held) to the plan's horizon,
+    /// the next step's warm start.
+    fn horizon_of(&self, inputs: &[f64]) -> Vec<f64> {
+        let n = 2 * self.params.horizon.max(1);
+        let last = [inputs.get(inputs.len().wrapping_sub(2)).copied().unwrap_or(0.0), inputs.last().copied().unwrap_or(0.0)];
+        (0..n).map(|j| inputs.get(j).copied().unwrap_or(last[j % 2])).collect()
     }
 }
 

@@ -71,7 +71,7 @@ fn follow(seed: u64, walker: Walker, start: RobotState, obstacles: &[Obstacle], 
     let _ = seed;
     for _ in 0..steps {
         let refs = w.refs(5, 0.5);
-        let fp = planner.plan(&s, &refs, obstacles);
+        let fp = planner.plan(&s, &refs, obstacles, None);
         s = r.step(&s, fp.plan.input);
         w = w.step(0.5);
         out.push(((s.x - w.p.x).hypot(s.y - w.p.y), s.v - w.speed, fp.plan.solve_time.as_micros(), fp.active.len()));

@@ -7,6 +7,7 @@
 pub mod barrier;
 pub mod problem;
 pub mod follow;
+pub mod follow_safety;
 pub mod fov;
 pub mod gmm;
 pub mod hessian;

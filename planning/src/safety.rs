@@ -140,14 +140,25 @@ fn path_clearance(robot: &Robot, state: &RobotState, step: usize, inputs: &[f64]
 /// The evasive manoeuvres from `state` over `steps` steps: turn towards
 /// one of [`HEADINGS`] compass directions at the full rate while driving
 /// at none, half or all of the top speed (accelerating towards it, for
-/// the unicycle), and braking to a stop in place.
-fn manoeuvres(robot: &Robot, state: &RobotState, steps: usize) -> Vec<Vec<f64>> {
-    let v_max = robot.limits.v_max;
+/// the unicycle), and braking to a stop in place; a robot that may
+/// reverse (`v_min < 0`) also backs off at half and all of its reverse
+/// speed, holding its heading or turning. Each is a feedback law of the
+/// state, so the manoeuvre taken from the next state continues this one.
+pub(crate) fn manoeuvres(robot: &Robot, state: &RobotState, steps: usize) -> Vec<Vec<f64>> {
+    let (v_min, v_max) = (robot.limits.v_min, robot.limits.v_max);
     let mut out = vec![drive(robot, state, steps, None, 0.0)];
     for h in 0..HEADINGS {
         let heading = TAU * h as f64 / HEADINGS as f64;
         for speed in [0.0, 0.5 * v_max, v_max] {
             out.push(drive(robot, state, steps, Some(heading), speed));
+        }
+    }
+    if v_min < 0.0 && robot.model == Model::Unicycle {
+        for speed in [v_min, 0.5 * v_min] {
+            out.push(drive(robot, state, steps, None, speed));
+            for h in 0..HEADINGS {
+                out.push(drive(robot, state, steps, Some(TAU * h as f64 / HEADINGS as f64), speed));
+            }
         }
     }
     out

@@ -2,7 +2,8 @@
 //! scenarios of a `--trials 10` run (section 5.4.1), measured from the
 //! record's people files with the report's own tables
 //! (`orchestrator::report::people`): the orderings of Tables 5.1-5.3, no
-//! step inside an obstacle, plan solve times in `plans.csv`.
+//! step closer than the safe distance to the person or inside an
+//! obstacle, plan solve times in `plans.csv`.
 
 
 use orchestrator::report::people::{mean_std, trial, Trial};
@@ -61,9 +62,14 @@ fn following_a_person_over_ten_scenarios() {
     assert!((dw - 2.8).abs() < (dn - 2.8).abs(), "distance with prediction {dw}, without {dn}");
     let nearer = with.iter().zip(&without).filter(|(a, b)| (a.distance - 2.8).abs() < (b.distance - 2.8).abs()).count();
     assert!(nearer >= 8, "nearer the comfort distance on {nearer} of 10 scenarios");
-    // Never inside an obstacle (the true geometry).
-    for (i, t) in with.iter().chain(&without).enumerate() {
-        let c = t.min_clearance.unwrap_or(f64::INFINITY);
-        assert!(c > 0.0, "trial {i}: {c} m from an obstacle");
+    // Never closer than the safe distance (1 m) to the person, never
+    // inside an obstacle (the true geometry), on any scenario, with
+    // prediction and without (the safety layer, planning::follow_safety).
+    for (mode, ts) in [("prediction", &with), ("no prediction", &without)] {
+        for (i, t) in ts.iter().enumerate() {
+            assert!(t.min_distance >= 1.0, "{mode}, trial {i}: {} m from the person", t.min_distance);
+            let c = t.min_clearance.unwrap_or(f64::INFINITY);
+            assert!(c > 0.0, "{mode}, trial {i}: {c} m from an obstacle");
+        }
     }
 }

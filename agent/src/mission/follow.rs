@@ -15,9 +15,16 @@ use rand_distr::{Distribution, StandardNormal};
 use super::obstacles::Obstacles;
 use super::{Decided, Extra};
 use estimation::person::ukf::UtParams;
+use estimation::person::imm::Imm;
 use estimation::person::{Bank, PersonParams, State, Which};
 use planning::follow::{FollowParams, FollowPlanner, PersonRef};
+use planning::follow_safety::Reach;
 use planning::{Robot, RobotState};
+
+/// Acceleration noise of the fast tracker beside the bank: large enough
+/// that it turns with a person who walks back within a second, where the
+/// bank's estimate (1.5e-2) runs on past them by more than a metre.
+const FAST_ACCEL: f64 = 2.0;
 
 /// Keeps the mission's sensor draws apart from the target sensor's.
 const PERSON_STREAM: u64 = 0x5045_5253_4f4e_0001;
@@ -27,6 +34,8 @@ pub(super) struct Follow {
     spec: FollowSpec,
     params: PersonParams,
     bank: Option<Bank>,
+    /// The fast tracker: the safety layer's second centre.
+    fast: Option<Imm>,
     rng: StdRng,
     obstacles: Obstacles,
 }
@@ -75,6 +84,7 @@ impl Follow {
             spec: *spec,
             params,
             bank: None,
+            fast: None,
             rng: estimation::sensor::agent_rng(seed ^ PERSON_STREAM, agent),
             obstacles: Obstacles::new(obstacles, robot.dt),
         }
@@ -106,12 +116,30 @@ impl Follow {
                 (None, Some(bank)) => bank.predict_only(),
                 (None, None) => {}
             }
+            match (z, &mut self.fast) {
+                (Some(z), Some(fast)) => fast.step([z.x, z.y]),
+                (Some(z), None) => self.fast = Some(self.params.uniform_ukf(FAST_ACCEL, [z.x, z.y])),
+                (None, Some(fast)) => fast.predict_only(),
+                (None, None) => {}
+            }
         }
         let h = self.planner.params().horizon;
         let substeps = usize::try_from(self.spec.sensor.samples.max(1)).unwrap_or(1);
         let mut estimates = Vec::new();
         let mut refs = Vec::new();
+        let mut reach = None;
         if let Some(bank) = &self.bank {
+            // The safety layer's set: around the estimate it plans on and
+            // the fast tracker's, grown by the safe distance and the margin
+            // for their error.
+            let now = bank.estimate(Which::PimmUkf);
+            let mut centres = vec![Vector2::new(now[0], now[2])];
+            centres.extend(self.fast.as_ref().map(|f| {
+                let x = f.estimate().0;
+                Vector2::new(x[0], x[2])
+            }));
+            let p = self.planner.params();
+            reach = Some(Reach { centres, radius: p.safe, speed: p.person_speed });
             for e in PersonEstimator::ALL {
                 let w = which(e);
                 let pred = bank.predict(w, h, substeps);
@@ -131,7 +159,7 @@ impl Follow {
             }
         }
         let obstacles = self.obstacles.update(&tick.obstacles);
-        let fp = self.planner.plan(state, &refs, &obstacles);
+        let fp = self.planner.plan(state, &refs, &obstacles, reach.as_ref());
         let report = PersonReport { person: self.spec.person, readings: readings.into_iter().flatten().collect(), estimates };
         (Decided { plan: fp.plan, extra: Extra::default() }, report)
     }

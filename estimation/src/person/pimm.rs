@@ -55,6 +55,14 @@ impl Default for PersonParams {
 }
 
 impl PersonParams {
+    /// A uniform-motion UKF with acceleration noise `accel` instead of
+    /// the state estimator's: with a large one it turns with the person
+    /// within a few readings, noisier on straight runs (the follower's
+    /// safety layer uses one beside the PIMM-UKF).
+    pub fn uniform_ukf(&self, accel: f64, z: [f64; 2]) -> Imm {
+        Imm::new(Self { accel, ..*self }.imm(&[Kind::Uniform], false), z)
+    }
+
     fn imm(&self, kinds: &[Kind], augmented: bool) -> ImmParams {
         let accel = if augmented { self.mismatch_accel } else { self.accel };
         let noise = Noise { accel, turn: self.turn, mismatch: self.mismatch, mismatch_turn: self.mismatch_turn };

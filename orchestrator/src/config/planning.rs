@@ -106,7 +106,7 @@ pub(crate) fn planning(
         Some(other) => return Err(check::unknown(&k("model"), "robot model", other, &MODELS)),
     };
     let dt = raw.dt.map_or(Ok(0.5), |v| check::positive(&k("dt"), v))?;
-    let limits = limits(key, raw)?;
+    let limits = limits(key, raw, kind == "follow")?;
     let default_horizon = match kind {
         "tracking" => 10,
         "follow" => 5,
@@ -223,7 +223,9 @@ fn follow(key: &Key, raw: &RawPlanning, horizon: u32, dt: f64) -> Checked<Follow
     })
 }
 
-fn limits(key: &Key, raw: &RawPlanning) -> Checked<RobotLimits> {
+/// `reverse`: the follower may back away from a person who turns back
+/// (its safety layer needs it); Planners A and B drive forwards only.
+fn limits(key: &Key, raw: &RawPlanning, reverse: bool) -> Checked<RobotLimits> {
     let d = RobotLimits::default();
     let interval = |name: &str, v: Option<[f64; 2]>, default: [f64; 2]| -> Checked<[f64; 2]> {
         let [lo, hi] = v.unwrap_or(default);
@@ -233,7 +235,10 @@ fn limits(key: &Key, raw: &RawPlanning) -> Checked<RobotLimits> {
         Ok([lo, hi])
     };
     let [v_min, v_max] = interval("speed", raw.speed, [d.v_min, d.v_max])?;
-    if v_min < 0.0 || v_max <= 0.0 {
+    if reverse && (v_min < -v_max || v_max <= 0.0) {
+        return Err(key.field("speed").problem(format!("must have low >= -high and high > 0, got [{v_min}, {v_max}]")));
+    }
+    if !reverse && (v_min < 0.0 || v_max <= 0.0) {
         return Err(key.field("speed").problem(format!("must have low >= 0 and high > 0, got [{v_min}, {v_max}]")));
     }
     let [a_min, a_max] = interval("accel", raw.accel, [d.a_min, d.a_max])?;
