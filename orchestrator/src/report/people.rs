@@ -168,3 +168,23 @@ pub fn person_tracks(dir: &Path, steps: &[u32]) -> Vec<super::plots::field::Targ
     }
     out
 }
+
+/// The comfort and safe distances as circles about the person at `steps`
+/// (Figs. 5.4, 5.10); none without `people.csv` or a follow planner.
+pub fn person_rings(dir: &Path, steps: &[u32]) -> Vec<super::plots::field::Ring> {
+    use super::plots::field::Ring;
+    let r = RecordDir::new(dir);
+    let Ok(people) = r.csv::<PersonRow>("people.csv") else { return Vec::new() };
+    let run = r.run().ok();
+    let Some(planning) = run.as_ref().and_then(|r| r.planning.as_ref()).filter(|p| p.settings.get("comfort").is_some()) else {
+        return Vec::new();
+    };
+    let comfort = planning.settings.get("comfort").and_then(|v| v.as_f64()).unwrap_or(2.8);
+    let safe = planning.safe_distance.unwrap_or(1.0);
+    let rings = [("comfort distance", comfort, plotters::style::RGBColor(0, 128, 0)), ("safe distance", safe, plotters::style::RGBColor(200, 0, 0))];
+    people
+        .iter()
+        .filter(|p| steps.contains(&p.step))
+        .flat_map(|p| rings.map(|(label, radius, colour)| Ring { label: label.into(), centre: (p.x, p.y), radius, colour }))
+        .collect()
+}

@@ -42,6 +42,7 @@ pub(super) fn write(w: &mut Writer, records: &[Loaded], options: &Options, suffi
     let trial = if records.len() > 1 { " (first trial)" } else { "" };
     let mut fig = trajectories(first, plans, &steps, format!("Trajectories: {name}{trial}"));
     fig.targets.extend(super::people::person_tracks(&first.dir, &steps));
+    fig.rings.extend(super::people::person_rings(&first.dir, &steps));
     let at = steps.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
     w.figure(
         "trajectories",
@@ -173,7 +174,7 @@ pub fn trajectories(record: &Loaded, plans: &Plans, steps: &[u32], title: String
             Some(ObstacleTrack { outline, at, path: centres.into_values().collect(), moving })
         })
         .collect();
-    FieldFigure { title, field: (g.x_min, g.x_max, g.y_min, g.y_max), robots, targets, obstacles }
+    FieldFigure { title, field: (g.x_min, g.x_max, g.y_min, g.y_max), robots, targets, obstacles, rings: Vec::new() }
 }
 
 /// An obstacle's centre by step.

@@ -46,6 +46,17 @@ pub struct ObstacleTrack {
     pub moving: bool,
 }
 
+/// A circle of `radius` about `centre`, as the comfort and safe
+/// distances around the person are drawn at the chosen steps (Figs. 5.4,
+/// 5.10); one legend entry per `label`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ring {
+    pub label: String,
+    pub centre: (f64, f64),
+    pub radius: f64,
+    pub colour: RGBColor,
+}
+
 #[derive(Debug, Clone)]
 pub struct FieldFigure {
     pub title: String,
@@ -54,6 +65,7 @@ pub struct FieldFigure {
     pub robots: Vec<RobotTrack>,
     pub targets: Vec<TargetTrack>,
     pub obstacles: Vec<ObstacleTrack>,
+    pub rings: Vec<Ring>,
 }
 
 const PLOT_H: u32 = 620;
@@ -88,6 +100,13 @@ impl FieldFigure {
                 label: "obstacle path".into(),
                 swatch: Swatch::Line { colour: OBSTACLE, width: 1, dashed: false },
             });
+        }
+        let mut seen: Vec<&str> = Vec::new();
+        for r in &self.rings {
+            if !seen.contains(&r.label.as_str()) {
+                seen.push(&r.label);
+                out.push(LegendEntry { label: r.label.clone(), swatch: Swatch::Line { colour: r.colour, width: 1, dashed: false } });
+            }
         }
         let snaps = self.robots.iter().flat_map(|r| &r.snapshots);
         if snaps.clone().any(|s| s.domain.is_some()) {
@@ -175,6 +194,9 @@ impl Draw for FieldFigure {
             for t in &self.targets {
                 chart.draw_series(DashedLineSeries::new(t.path.clone(), 5, 4, TARGET.stroke_width(2)))?;
                 chart.draw_series(t.at.iter().map(|&p| Cross::new(p, 5, TARGET.stroke_width(2))))?;
+            }
+            for r in &self.rings {
+                chart.draw_series(std::iter::once(PathElement::new(closed(disc(r.centre, r.radius)), r.colour.stroke_width(1))))?;
             }
             for r in &self.robots {
                 chart.draw_series(LineSeries::new(r.path.clone(), r.colour.stroke_width(2)))?;
@@ -268,6 +290,10 @@ mod tests {
                 path: vec![(28.0, 20.0), (29.0, 21.0)],
                 moving: true,
             }],
+            rings: vec![
+                Ring { label: "comfort distance".into(), centre: (40.0, 38.0), radius: 2.8, colour: RGBColor(0, 128, 0) },
+                Ring { label: "comfort distance".into(), centre: (39.0, 37.0), radius: 2.8, colour: RGBColor(0, 128, 0) },
+            ],
         }
     }
 
@@ -285,10 +311,22 @@ mod tests {
             "sensing domain",
             "planned path",
             "k=1",
+            "comfort distance",
         ];
         for t in want {
             assert_eq!(texts.iter().filter(|s| *s == t).count(), 1, "{t} in {texts:?}");
         }
+    }
+
+    #[test]
+    fn a_ring_is_drawn_as_a_circle_of_its_radius() {
+        // Two rings of 2.8 m: their paths in the SVG, one legend entry
+        // (checked above); the drawn circle spans 5.6 m of the x axis.
+        let svg = figure().draw().unwrap();
+        assert!(svg.matches("stroke=\"#008000\"").count() >= 3, "two rings and a legend swatch");
+        let d = disc((40.0, 38.0), 2.8);
+        let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+        assert!((hi - lo - 5.6).abs() < 1e-9);
     }
 
     #[test]
