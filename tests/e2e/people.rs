@@ -52,10 +52,10 @@ fn following_a_person_over_ten_scenarios() {
         let (imm, single) = (mean(&with, |t| v(t, "imm-ukf")), mean(&with, |t| v(t, e)));
         assert!(imm <= single, "velocity RMS: IMM-UKF {imm} vs {e} {single}");
     }
-    // Table 5.2 (measured: PIMM-UKF within 1% of IMM-UKF, not below it;
-    // HANDOFF.md): the mismatch correction costs at most 2%.
+    // Table 5.2: PIMM-UKF's prediction error at most IMM-UKF's (the
+    // mismatch noise 1e-4 /s; docs/ALGORITHMS.md has it over 40 scenarios).
     let (imm, pimm) = (mean(&with, |t| prediction(t, "imm-ukf")), mean(&with, |t| prediction(t, "pimm-ukf")));
-    assert!(pimm <= 1.02 * imm, "prediction: PIMM-UKF {pimm} vs IMM-UKF {imm}");
+    assert!(pimm <= imm, "prediction: PIMM-UKF {pimm} vs IMM-UKF {imm}");
     // Table 5.3: with prediction the mean distance is nearer the comfort
     // distance (2.8 m) than without, in the mean and on most scenarios.
     let (dw, dn) = (mean(&with, |t| t.distance), mean(&without, |t| t.distance));
