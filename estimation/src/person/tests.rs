@@ -171,3 +171,35 @@ fn mismatch_estimator_stays_bounded_at_the_dissertations_noise() {
         }
     }
 }
+
+/// A person walking at 1.25 m/s who turns straight back (section 5.4.1's
+/// paths at a destination), read at 1.5 m^2: one second after the turn
+/// the fast uniform UKF (acceleration noise 2, as the follower's safety
+/// layer runs it) is nearer the person than the PIMM-UKF's state
+/// estimate, which runs on past them, in the mean over 40 seeds.
+#[test]
+fn a_fast_uniform_ukf_turns_back_with_the_person_sooner() {
+    let params = PersonParams::default();
+    let t = params.t;
+    // 10 s out along x, then straight back.
+    let n = 300;
+    let truth: Vec<[f64; 2]> =
+        (0..n).map(|k| if k < 200 { [1.25 * t * k as f64, 0.0] } else { [1.25 * t * (400 - k) as f64, 0.0] }).collect();
+    let (mut fast_err, mut bank_err) = (0.0, 0.0);
+    for seed in 0..40u64 {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let z0 = noisy(&[truth[0][0], truth[0][1], 0.0, 0.0], params.meas.sqrt(), &mut rng);
+        let (mut bank, mut fast) = (Bank::new(&params, z0), params.uniform_ukf(2.0, z0));
+        for p in &truth[1..220] {
+            let z = noisy(&[p[0], p[1], 0.0, 0.0], params.meas.sqrt(), &mut rng);
+            bank.step(z);
+            fast.step(z);
+        }
+        let p = truth[219];
+        let b = bank.estimate(Which::PimmUkf);
+        let f = fast.estimate().0;
+        bank_err += (b[0] - p[0]).hypot(b[2] - p[1]) / 40.0;
+        fast_err += (f[0] - p[0]).hypot(f[2] - p[1]) / 40.0;
+    }
+    assert!(fast_err < bank_err, "one second after the turn: fast {fast_err} m, PIMM-UKF {bank_err} m");
+}
