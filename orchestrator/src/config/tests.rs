@@ -366,3 +366,22 @@ fn record_json_has_run_json_shapes() {
     );
     assert_eq!(serde_json::to_value(ok(BASE)).unwrap(), v, "Serialize writes the same");
 }
+
+/// The follower may reverse (its safety layer backs off from a person who
+/// turns back), down to minus its top speed; a planner that drives
+/// forwards only refuses a negative low speed, naming the key.
+#[test]
+fn only_the_follower_may_reverse() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/follow-person.toml")).unwrap();
+    let path = Path::new("configs/follow-person.toml");
+    let s = parse(&text, path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.planning.map(|p| p.limits.v_min), Some(-3.0));
+    assert!(text.contains("speed = [-3.0, 3.0]"));
+    let e = parse(&text.replacen("speed = [-3.0, 3.0]", "speed = [-3.5, 3.0]", 1), path).unwrap_err().to_string();
+    assert!(e.contains("planning.speed") && e.contains("low >= -high"), "{e}");
+    let search = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/search-one-region.toml")).unwrap();
+    let path = Path::new("configs/search-one-region.toml");
+    assert!(parse(&search, path).is_ok());
+    let e = parse(&search.replacen("speed = [0.0, 2.0]", "speed = [-1.0, 2.0]", 1), path).unwrap_err().to_string();
+    assert!(e.contains("planning.speed") && e.contains("low >= 0"), "{e}");
+}
