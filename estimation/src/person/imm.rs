@@ -114,16 +114,20 @@ impl Imm {
 
     /// One filter period: mix, predict, update with `z`, new mode probabilities.
     pub fn step(&mut self, z: [f64; 2]) {
-        self.step_with(Some(z));
+        self.step_many(&[z]);
     }
 
     /// One filter period without a reading: mix and predict; the mode
     /// probabilities become the predicted ones (`c_j`).
     pub fn predict_only(&mut self) {
-        self.step_with(None);
+        self.step_many(&[]);
     }
 
-    fn step_with(&mut self, z: Option<[f64; 2]>) {
+    /// One filter period with every reading of it (several robots' of the
+    /// same sample): mix, predict, update with each reading in the given
+    /// order; a mode's likelihood is the product of its readings' (the
+    /// readings' noises are independent). None: [`Imm::predict_only`].
+    pub fn step_many(&mut self, zs: &[[f64; 2]]) {
         let m = self.modes.len();
         // Mixing (interaction): c_j = sum_i p_ij mu_i, mu_{i|j} = p_ij mu_i / c_j.
         let c: Vec<f64> = (0..m).map(|j| (0..m).map(|i| self.trans[(i, j)] * self.mu[i]).sum()).collect();
@@ -147,8 +151,9 @@ impl Imm {
             } else {
                 mode.ukf.predict(|x| models::step(kind, x, t), &mode.q);
             }
-            if let Some(z) = z {
-                ll[j] = mode.ukf.update(&DVector::from_row_slice(&z), models::measure, &r).log_likelihood;
+            let mut lls = zs.iter().map(|z| mode.ukf.update(&DVector::from_row_slice(z), models::measure, &r).log_likelihood);
+            if let Some(first) = lls.next() {
+                ll[j] = lls.fold(first, |a, b| a + b);
             }
         }
         if m > 1 {

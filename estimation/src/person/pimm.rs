@@ -109,6 +109,12 @@ impl Pimm {
         self.mismatch.step(z);
     }
 
+    /// One filter period with several readings ([`Imm::step_many`]).
+    pub fn step_many(&mut self, zs: &[[f64; 2]]) {
+        self.state.step_many(zs);
+        self.mismatch.step_many(zs);
+    }
+
     /// A filter period without a reading.
     pub fn predict_only(&mut self) {
         self.state.predict_only();
@@ -211,6 +217,13 @@ impl Bank {
         self.uniform.step(z);
         self.turn.step(z);
         self.pimm.step(z);
+    }
+
+    /// One filter period with several readings ([`Imm::step_many`]).
+    pub fn step_many(&mut self, zs: &[[f64; 2]]) {
+        self.uniform.step_many(zs);
+        self.turn.step_many(zs);
+        self.pimm.step_many(zs);
     }
 
     /// A filter period without a reading (the person out of range).

@@ -11,7 +11,7 @@ use super::pimm::{Bank, PersonParams, Pimm, Which};
 
 /// A path at 20 Hz from (heading, speed) given per sample by `turn(t)`
 /// (turn rate) and `accel(t)` (tangential acceleration).
-fn path(n: usize, t: f64, speed0: f64, turn: impl Fn(f64) -> f64, accel: impl Fn(f64) -> f64) -> Vec<[f64; 4]> {
+pub(super) fn path(n: usize, t: f64, speed0: f64, turn: impl Fn(f64) -> f64, accel: impl Fn(f64) -> f64) -> Vec<[f64; 4]> {
     let (mut x, mut y, mut h, mut v) = (0.0, 0.0, 0.3f64, speed0);
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
@@ -32,7 +32,7 @@ fn path(n: usize, t: f64, speed0: f64, turn: impl Fn(f64) -> f64, accel: impl Fn
     out
 }
 
-fn noisy(p: &[f64; 4], sd: f64, rng: &mut StdRng) -> [f64; 2] {
+pub(super) fn noisy(p: &[f64; 4], sd: f64, rng: &mut StdRng) -> [f64; 2] {
     let a: f64 = StandardNormal.sample(rng);
     let b: f64 = StandardNormal.sample(rng);
     [p[0] + sd * a, p[1] + sd * b]
