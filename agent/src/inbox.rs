@@ -212,6 +212,7 @@ mod tests {
                 pose: Pose::default(),
                 readings: vec![],
             }])],
+            people: vec![],
         })
     }
 
@@ -286,6 +287,7 @@ mod tests {
                 pose: Pose { x: f64::NAN, y: 0.0, theta: 0.0 },
                 readings: vec![],
             }])],
+            people: vec![],
         });
         let mut stats = Inbox::default();
         assert!(sort(vec![arrival(1, bytes)], &tick(2, vec![1]), &ctx(), ClockMode::Lockstep, &mut stats).accepted.is_empty());

@@ -89,6 +89,7 @@ fn step_message(sender: AgentId, step: Step) -> Arrival {
             step,
         },
         payloads: vec![Payload::Lifo(vec![pair])],
+        people: vec![],
     });
     Arrival {
         owner: sender,
@@ -110,6 +111,7 @@ fn round_message(sender: AgentId, step: Step) -> Arrival {
                 step,
             },
             payloads,
+            people: vec![],
         }),
     }
 }

@@ -50,7 +50,7 @@ pub fn exchange(
     for r in 1..=est.rounds() {
         let payloads: Vec<Payload> = est.share(r).into_iter().collect();
         out.payload_bytes = payloads.iter().map(protocol::codec::encoded_len).sum();
-        transport.broadcast(&encode(&AgentMessage { header, payloads }))?;
+        transport.broadcast(&encode(&AgentMessage { header, payloads, people: vec![] }))?;
         out.sent_bytes += out.payload_bytes * tick.links_out.len();
         transport.wake_peers(&tick.links_out)?;
 

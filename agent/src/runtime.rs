@@ -176,19 +176,22 @@ impl Agent {
         }
 
         // Plan: on this step's fused beliefs.
-        let (plan, people) = match self.mission.as_mut() {
+        // The in-neighbours' readings of people, over the links that were
+        // up (the inbox let through only those).
+        let heard: Vec<_> = sorted.accepted.iter().flat_map(|a| a.message.people.iter().cloned()).collect();
+        let (plan, people, own_people) = match self.mission.as_mut() {
             Some(m) => {
                 let _span = info_span!("plan").entered();
-                let (plan, people) = m.step(tick, &readings, &self.estimators, &self.grid);
-                (Some(plan), people)
+                let (plan, people, own) = m.step(tick, &readings, &self.estimators, &self.grid, &heard);
+                (Some(plan), people, own)
             }
-            None => (None, Vec::new()),
+            None => (None, Vec::new(), Vec::new()),
         };
 
         let teamwork = self.teamwork.as_mut().zip(tick.teamwork.as_ref()).map(|(m, t)| Box::new(m.step(k, t)));
 
         // Send: the buffers for the neighbours, the report for the orchestrator.
-        let message = encode(&AgentMessage { header: self.header(k), payloads });
+        let message = encode(&AgentMessage { header: self.header(k), payloads, people: own_people });
         let report = Report { header: self.header(k), pose: tick.pose, readings, estimates, inbox: stats, plan, people, teamwork };
         Ok(StepOutput { message, report })
     }

@@ -48,11 +48,11 @@ fn round(c: &mut Criterion) {
         let Ok(mut cbdf) = Cbdf::new(&spec, &grid) else { return };
         let header = Header { swarm: SwarmId(1), sender: 0, step: 1 };
         let payloads = |c: &Cbdf| c.share(1).into_iter().collect::<Vec<_>>();
-        let neighbour = encode(&AgentMessage { header, payloads: payloads(&cbdf) });
+        let neighbour = encode(&AgentMessage { header, payloads: payloads(&cbdf), people: vec![] });
         println!("cbdf {side}x{side}: {} bytes per round per link", neighbour.len());
         group.bench_with_input(BenchmarkId::from_parameter(format!("{side}x{side}")), &side, |b, _| {
             b.iter(|| {
-                let mine = encode(&AgentMessage { header, payloads: payloads(&cbdf) });
+                let mine = encode(&AgentMessage { header, payloads: payloads(&cbdf), people: vec![] });
                 let got: Vec<AgentMessage> =
                     (0..2).filter_map(|_| decode::<AgentMessage>(black_box(&neighbour)).ok()).collect();
                 let received: Vec<&Payload> = got.iter().filter_map(|m| m.payloads.first()).collect();

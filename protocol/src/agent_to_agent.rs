@@ -119,6 +119,11 @@ impl Payload {
 pub struct AgentMessage {
     pub header: Header,
     pub payloads: Vec<Payload>,
+    /// The sender's own readings of people this step (chapter 5, issue 15
+    /// item 4): raw readings, never estimates, which would count a reading
+    /// twice once fused again (ALGORITHMS.md, "Sharing what robots see of
+    /// a person"). Empty for robots that sense no person.
+    pub people: Vec<crate::people::PersonPair>,
 }
 
 impl crate::Message for AgentMessage {}

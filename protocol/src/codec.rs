@@ -3,7 +3,7 @@
 use serde::{de::DeserializeOwned, Serialize};
 
 /// Bumped whenever the layout of any message changes.
-pub const PROTOCOL_VERSION: u16 = 9;
+pub const PROTOCOL_VERSION: u16 = 10;
 
 /// A type that travels on the wire. Only the message roots implement it, so
 /// that nobody encodes a fragment by accident.

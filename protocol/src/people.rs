@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::Vec2;
+use crate::{AgentId, Step, Vec2};
 
 /// A robot's sensor of people: `z = p + w`, `w ~ N(0, sigma^2 I)`,
 /// `samples` readings per step (20 Hz at `dt = 0.5`: 10).
@@ -104,4 +104,16 @@ pub struct PersonReport {
     /// Its own readings of the step, in time order (none when out of range).
     pub readings: Vec<Vec2>,
     pub estimates: Vec<PersonEstimate>,
+}
+
+/// What robot `agent` read of `person` at step `step`: one entry per
+/// sensor sample in time order, `None` where the person was out of range.
+/// The reading is a position in the field's frame whose likelihood does
+/// not depend on the robot's pose, so the pair carries none.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PersonPair {
+    pub agent: AgentId,
+    pub step: Step,
+    pub person: u16,
+    pub samples: Vec<Option<Vec2>>,
 }

@@ -140,6 +140,18 @@ pub fn check_agent_message(m: &AgentMessage, ctx: &Context, owner: u16) -> Resul
             check_pair(p, ctx, m.header.step)?;
         }
     }
+    // One hop: a robot sends only its own readings of the step.
+    at_most("person pairs", m.people.len(), MAX_PEOPLE)?;
+    for p in &m.people {
+        if p.agent != m.header.sender {
+            return Err(Invalid::WrongSender { owner: m.header.sender, found: p.agent });
+        }
+        if p.step != m.header.step {
+            return Err(Invalid::PairFromFuture { pair: p.step, message: m.header.step });
+        }
+        at_most("person samples", p.samples.len(), MAX_PERSON_SAMPLES)?;
+        finite("person readings", p.samples.iter().flatten().all(|v| v.is_finite()))?;
+    }
     Ok(())
 }
 
@@ -292,7 +304,24 @@ mod tests {
                 pairs: vec![pair(0, 1)],
                 track_list: vec![TrackRow { time: 1, has: vec![0; bitmap] }; rows],
             }],
+            people: vec![],
         }
+    }
+
+    #[test]
+    fn person_pairs_are_the_senders_own_of_the_step() {
+        use crate::people::PersonPair;
+        use crate::Vec2;
+        let msg = |agent: u16, step: Step, z: f64| AgentMessage {
+            header: header(1, 3),
+            payloads: vec![],
+            people: vec![PersonPair { agent, step, person: 0, samples: vec![Some(Vec2::new(z, 1.0)), None] }],
+        };
+        assert_eq!(check_agent_message(&msg(1, 3, 2.0), &ctx(), 1), Ok(()));
+        // A relayed pair (another robot's) or one of another step is refused.
+        assert_eq!(check_agent_message(&msg(2, 3, 2.0), &ctx(), 1), Err(Invalid::WrongSender { owner: 1, found: 2 }));
+        assert_eq!(check_agent_message(&msg(1, 2, 2.0), &ctx(), 1), Err(Invalid::PairFromFuture { pair: 2, message: 3 }));
+        assert_eq!(check_agent_message(&msg(1, 3, f64::NAN), &ctx(), 1), Err(Invalid::NonFinite("person readings")));
     }
 
     #[test]
@@ -306,7 +335,7 @@ mod tests {
 
     #[test]
     fn pairs_must_name_real_robots_and_targets_and_be_finite() {
-        let msg = |p: Pair| AgentMessage { header: header(1, 3), payloads: vec![Payload::Lifo(vec![p])] };
+        let msg = |p: Pair| AgentMessage { header: header(1, 3), payloads: vec![Payload::Lifo(vec![p])], people: vec![] };
         assert_eq!(check_agent_message(&msg(pair(2, 3)), &ctx(), 1), Ok(()));
         assert_eq!(check_agent_message(&msg(pair(3, 3)), &ctx(), 1), Err(Invalid::AgentOutOfRange(3)));
         assert!(matches!(check_agent_message(&msg(pair(0, 4)), &ctx(), 1), Err(Invalid::PairFromFuture { .. })));
@@ -315,7 +344,7 @@ mod tests {
         assert_eq!(check_agent_message(&msg(p.clone()), &ctx(), 1), Err(Invalid::TargetOutOfRange(2)));
         p.readings[0] = crate::agent_to_agent::TargetReading { target: 1, reading: Reading::Scalar(f64::INFINITY) };
         assert_eq!(check_agent_message(&msg(p), &ctx(), 1), Err(Invalid::NonFinite("reading")));
-        let flood = AgentMessage { header: header(1, 3), payloads: vec![Payload::Lifo(vec![pair(0, 1); 4])] };
+        let flood = AgentMessage { header: header(1, 3), payloads: vec![Payload::Lifo(vec![pair(0, 1); 4])], people: vec![] };
         assert!(matches!(check_agent_message(&flood, &ctx(), 1), Err(Invalid::TooMany { .. })));
     }
 
@@ -328,7 +357,7 @@ mod tests {
 
     #[test]
     fn particle_payloads_are_held_to_their_twins_bounds() {
-        let lifo_pf = |pairs: Vec<Pair>| AgentMessage { header: header(1, 3), payloads: vec![Payload::LifoPf(pairs)] };
+        let lifo_pf = |pairs: Vec<Pair>| AgentMessage { header: header(1, 3), payloads: vec![Payload::LifoPf(pairs)], people: vec![] };
         assert_eq!(check_agent_message(&lifo_pf(vec![pair(2, 3)]), &ctx(), 1), Ok(()));
         assert!(matches!(check_agent_message(&lifo_pf(vec![pair(0, 1); 4]), &ctx(), 1), Err(Invalid::TooMany { .. })));
         assert_eq!(check_agent_message(&lifo_pf(vec![pair(3, 3)]), &ctx(), 1), Err(Invalid::AgentOutOfRange(3)));

@@ -65,8 +65,15 @@ fn payload() -> impl Strategy<Value = Payload> {
 }
 
 fn agent_message() -> impl Strategy<Value = AgentMessage> {
-    (header(), prop::collection::vec(payload(), 0..3))
-        .prop_map(|(header, payloads)| AgentMessage { header, payloads })
+    let person = (any::<u16>(), any::<u32>(), any::<u16>(), prop::collection::vec(prop::option::of((-1e3..1e3f64, -1e3..1e3f64)), 0..12))
+        .prop_map(|(agent, step, person, samples)| protocol::people::PersonPair {
+            agent,
+            step,
+            person,
+            samples: samples.into_iter().map(|s| s.map(|(x, y)| protocol::Vec2::new(x, y))).collect(),
+        });
+    (header(), prop::collection::vec(payload(), 0..3), prop::collection::vec(person, 0..2))
+        .prop_map(|(header, payloads, people)| AgentMessage { header, payloads, people })
 }
 
 fn estimate() -> impl Strategy<Value = Estimate> {

@@ -6,6 +6,7 @@ use protocol::agent_to_orchestrator::{Inbox, Upward};
 use protocol::orchestrator_to_agent::{Command, Gone, Tick};
 use protocol::sensor::Reading;
 use protocol::codec::peek_agent_header;
+use protocol::people::PersonPair;
 use protocol::{decode, encode, DecodeError, Header, Pose, SwarmId, Vec2, PROTOCOL_VERSION};
 
 fn hex(bytes: &[u8]) -> String {
@@ -28,6 +29,7 @@ fn sample_message() -> AgentMessage {
                 TargetReading { target: 1, reading: Reading::Miss },
             ],
         }])],
+        people: vec![PersonPair { agent: 1, step: 3, person: 0, samples: vec![Some(Vec2::new(1.0, 2.0)), None] }],
     }
 }
 
@@ -36,8 +38,11 @@ fn agent_message_golden_bytes() {
     let bytes = encode(&sample_message());
     assert_eq!(
         hex(&bytes),
-        "09888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100"
+        "0a888e98a8c0e080810101030100010202000000000000f03f00000000000000c0000000000000e03f020001000000000000d03f0100010103000201000000000000f03f000000000000004000"
     );
+    // Protocol v10 (issue 15 item 4): after the payloads the sender's
+    // person pairs: one (01), agent 1, step 3, person 0, two samples:
+    // Some (01) at (1, 2), None (00).
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(sample_message()));
     // The header alone: version, swarm, sender, step; payloads unread.
     assert_eq!(peek_agent_header(&bytes[..12]), Ok(header(3, 1)));
@@ -53,11 +58,12 @@ fn particle_payload_golden_bytes() {
             Payload::LifoPf(vec![]),
             Payload::FifoPf { pairs: vec![], track_list: vec![TrackRow { time: 1, has: vec![3] }] },
         ],
+        people: vec![],
     };
     let bytes = encode(&m);
     // payloads: 2; LifoPf = 02, no pairs; FifoPf = 03, no pairs, one row
-    // (time 1, bitmap of one byte 0x03).
-    assert_eq!(hex(&bytes), "09888e98a8c0e08081010103020200030001010103");
+    // (time 1, bitmap of one byte 0x03); no person pairs (00).
+    assert_eq!(hex(&bytes), "0a888e98a8c0e0808101010302020003000101010300");
     assert_eq!(decode::<AgentMessage>(&bytes), Ok(m));
 }
 
@@ -79,7 +85,7 @@ fn tick_golden_bytes() {
     let bytes = encode(&tick);
     assert_eq!(
         hex(&bytes),
-        "0900888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e4000000000000044400102060101000000000000f03f000000000000004000"
+        "0a00888e98a8c0e0808101ffff03070000000000002440000000000000344000000000000000000100000000000049400000000000004e400200020100010201010000000000003e4000000000000044400102060101000000000000f03f000000000000004000"
     );
     assert_eq!(decode::<Command>(&bytes), Ok(tick));
 }
@@ -110,7 +116,7 @@ fn teamwork_report_golden_bytes() {
     // person [1], robot [3, 0], makespan 4.0, solve_us 7.
     assert_eq!(
         hex(&bytes),
-        "0901888e98a8c0e0808101000400000000000000000000000000000000000000000000000000000000000000000000000001000000000000f03f0000000000000040010302000000000000e03f000000000000e03f010401010101020300000000000000104007"
+        "0a01888e98a8c0e0808101000400000000000000000000000000000000000000000000000000000000000000000000000001000000000000f03f0000000000000040010302000000000000e03f000000000000e03f010401010101020300000000000000104007"
     );
     assert_eq!(decode::<Upward>(&bytes), Ok(up));
 }

@@ -49,6 +49,7 @@ fn inject(swarm_id: SwarmId, n: usize) {
     let foreign = encode(&AgentMessage {
         header: Header { swarm: SwarmId(swarm_id.0 ^ 1), sender: 2, step: 3 },
         payloads: vec![],
+        people: vec![],
     });
     for _ in 0..3 {
         transport::iox::send_bytes(&publisher, b"\x01garbage that is not a message").unwrap();

@@ -2,11 +2,13 @@
 //! person at the sensor's rate, every estimator of Tables 5.1-5.2 on them
 //! side by side (UKF-uniform, UKF-turn, IMM-UKF, PIMM-UKF), and the
 //! human-following NMPC on the PIMM-UKF's prediction, or, without
-//! prediction, on its current estimate held over the horizon.
+//! prediction, on its current estimate held over the horizon. With
+//! several robots on one person, each fuses the readings its in-neighbours
+//! sent with its own (`estimation::person::shared`).
 
 use nalgebra::Vector2;
 use protocol::orchestrator_to_agent::Tick;
-use protocol::people::{FollowSpec, PersonEstimate, PersonEstimator, PersonReport};
+use protocol::people::{FollowSpec, PersonEstimate, PersonEstimator, PersonPair, PersonReport};
 use protocol::planning::{ObstacleSpec, SqpOptions};
 use protocol::Vec2;
 use rand::rngs::StdRng;
@@ -15,8 +17,8 @@ use rand_distr::{Distribution, StandardNormal};
 use super::obstacles::Obstacles;
 use super::{Decided, Extra};
 use estimation::person::ukf::UtParams;
-use estimation::person::imm::Imm;
-use estimation::person::{Bank, PersonParams, State, Which};
+use estimation::person::shared::{Samples, Shared};
+use estimation::person::{PersonParams, State, Which};
 use planning::follow::{FollowParams, FollowPlanner, PersonRef};
 use planning::follow_safety::Reach;
 use planning::{Robot, RobotState};
@@ -32,10 +34,10 @@ const PERSON_STREAM: u64 = 0x5045_5253_4f4e_0001;
 pub(super) struct Follow {
     planner: FollowPlanner,
     spec: FollowSpec,
-    params: PersonParams,
-    bank: Option<Bank>,
-    /// The fast tracker: the safety layer's second centre.
-    fast: Option<Imm>,
+    /// The bank and the fast tracker (the safety layer's second centre),
+    /// on the own readings and the in-neighbours'.
+    filters: Shared,
+    agent: u16,
     rng: StdRng,
     obstacles: Obstacles,
 }
@@ -82,9 +84,8 @@ impl Follow {
         Self {
             planner: FollowPlanner::new(robot, follow),
             spec: *spec,
-            params,
-            bank: None,
-            fast: None,
+            filters: Shared::new(params, FAST_ACCEL, agent),
+            agent,
             rng: estimation::sensor::agent_rng(seed ^ PERSON_STREAM, agent),
             obstacles: Obstacles::new(obstacles, robot.dt),
         }
@@ -107,34 +108,33 @@ impl Follow {
             .collect()
     }
 
-    pub(super) fn step(&mut self, state: &RobotState, tick: &Tick) -> (Decided, PersonReport) {
+    /// Plans step `k` on the own readings of the step and `heard`, the
+    /// in-neighbours' person pairs of step `k - 1`; returns the plan, the
+    /// report and the own pair for the neighbours.
+    pub(super) fn step(&mut self, state: &RobotState, tick: &Tick, heard: &[PersonPair]) -> (Decided, PersonReport, PersonPair) {
+        let k = tick.header.step;
         let readings = self.read(tick, state);
-        for z in &readings {
-            match (z, &mut self.bank) {
-                (Some(z), Some(bank)) => bank.step([z.x, z.y]),
-                (Some(z), None) => self.bank = Some(Bank::new(&self.params, [z.x, z.y])),
-                (None, Some(bank)) => bank.predict_only(),
-                (None, None) => {}
-            }
-            match (z, &mut self.fast) {
-                (Some(z), Some(fast)) => fast.step([z.x, z.y]),
-                (Some(z), None) => self.fast = Some(self.params.uniform_ukf(FAST_ACCEL, [z.x, z.y])),
-                (None, Some(fast)) => fast.predict_only(),
-                (None, None) => {}
-            }
-        }
+        let samples = |s: &[Option<Vec2>]| -> Samples { s.iter().map(|z| z.map(|z| [z.x, z.y])).collect() };
+        let heard: Vec<(u16, Samples)> = heard
+            .iter()
+            .filter(|p| p.person == self.spec.person && p.step + 1 == k && p.agent != self.agent)
+            .map(|p| (p.agent, samples(&p.samples)))
+            .collect();
+        let filters = self.filters.step(&heard, samples(&readings));
+        let bank = filters.as_ref().map(|f| &f.bank);
+        let fast = filters.as_ref().map(|f| &f.fast);
         let h = self.planner.params().horizon;
         let substeps = usize::try_from(self.spec.sensor.samples.max(1)).unwrap_or(1);
         let mut estimates = Vec::new();
         let mut refs = Vec::new();
         let mut reach = None;
-        if let Some(bank) = &self.bank {
+        if let Some(bank) = bank {
             // The safety layer's set: around the estimate it plans on and
             // the fast tracker's, grown by the safe distance and the margin
             // for their error.
             let now = bank.estimate(Which::PimmUkf);
             let mut centres = vec![Vector2::new(now[0], now[2])];
-            centres.extend(self.fast.as_ref().map(|f| {
+            centres.extend(fast.map(|f| {
                 let x = f.estimate().0;
                 Vector2::new(x[0], x[2])
             }));
@@ -160,7 +160,8 @@ impl Follow {
         }
         let obstacles = self.obstacles.update(&tick.obstacles);
         let fp = self.planner.plan(state, &refs, &obstacles, reach.as_ref());
+        let own = PersonPair { agent: self.agent, step: k, person: self.spec.person, samples: readings.clone() };
         let report = PersonReport { person: self.spec.person, readings: readings.into_iter().flatten().collect(), estimates };
-        (Decided { plan: fp.plan, extra: Extra::default() }, report)
+        (Decided { plan: fp.plan, extra: Extra::default() }, report, own)
     }
 }

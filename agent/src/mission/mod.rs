@@ -14,7 +14,7 @@ use std::time::Duration;
 
 use protocol::agent_to_agent::TargetReading;
 use protocol::orchestrator_to_agent::{AgentSpec, Tick};
-use protocol::people::PersonReport;
+use protocol::people::{PersonPair, PersonReport};
 use protocol::planning::{Mission as MissionSpec, PlanReport, PlannerSpec, RobotModel, SqpOptions as SqpSpec};
 use protocol::sensor::SensorModel;
 use protocol::{Pose, Vec2};
@@ -74,23 +74,27 @@ impl Mission {
     }
 
     /// Plans step `tick.header.step` from the true pose of the tick and
-    /// drives one step: the report says where to, and what the robot
-    /// believes of people.
+    /// drives one step: the report says where to, what the robot
+    /// believes of people, and its own readings of them for the
+    /// neighbours (`heard`: theirs of the step before).
     pub fn step(
         &mut self,
         tick: &Tick,
         readings: &[TargetReading],
         estimators: &[Box<dyn Estimator>],
         grid: &Grid,
-    ) -> (PlanReport, Vec<PersonReport>) {
+        heard: &[PersonPair],
+    ) -> (PlanReport, Vec<PersonReport>, Vec<PersonPair>) {
         let state = RobotState { x: tick.pose.x, y: tick.pose.y, theta: tick.pose.theta, v: self.speed };
         let mut people = Vec::new();
+        let mut own = Vec::new();
         let decided = match &mut self.planner {
             Planner::Tracking(t) => t.step(&state, readings),
             Planner::Search(s) => s.step(&state, tick, estimators, grid),
             Planner::Follow(f) => {
-                let (decided, person) = f.step(&state, tick);
+                let (decided, person, pair) = f.step(&state, tick, heard);
                 people.push(person);
+                own.push(pair);
                 decided
             }
         };
@@ -99,7 +103,7 @@ impl Mission {
         if !decided.plan.outcome.is_solved() {
             self.fallbacks += 1;
         }
-        (report(&decided.plan, next, self.fallbacks, decided.extra), people)
+        (report(&decided.plan, next, self.fallbacks, decided.extra), people, own)
     }
 }
 
