@@ -22,6 +22,7 @@ mod planning;
 mod likelihood;
 mod memory;
 mod people;
+mod people_team;
 mod record;
 mod record_folder;
 mod restart;
