@@ -33,10 +33,16 @@ pub struct Filters {
 /// given (one prediction, one update each, [`Imm::step_many`]). The first
 /// reading ever starts the filters at it; the other robots' readings of
 /// that sample are not used.
-pub fn advance(f: &mut Option<Filters>, p: &PersonParams, fast_accel: f64, readings: &[(u16, Samples)]) {
+pub fn advance(
+    f: &mut Option<Filters>,
+    p: &PersonParams,
+    fast_accel: f64,
+    readings: &[(u16, Samples)],
+) {
     let n = readings.iter().map(|(_, s)| s.len()).max().unwrap_or(0);
     for i in 0..n {
-        let zs: Vec<[f64; 2]> = readings.iter().filter_map(|(_, s)| s.get(i).copied().flatten()).collect();
+        let zs: Vec<[f64; 2]> =
+            readings.iter().filter_map(|(_, s)| s.get(i).copied().flatten()).collect();
         match f {
             Some(f) => {
                 f.bank.step_many(&zs);
@@ -44,7 +50,8 @@ pub fn advance(f: &mut Option<Filters>, p: &PersonParams, fast_accel: f64, readi
             }
             None => {
                 if let Some(&z) = zs.first() {
-                    *f = Some(Filters { bank: Bank::new(p, z), fast: p.uniform_ukf(fast_accel, z) });
+                    *f =
+                        Some(Filters { bank: Bank::new(p, z), fast: p.uniform_ukf(fast_accel, z) });
                 }
             }
         }

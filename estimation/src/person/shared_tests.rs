@@ -14,9 +14,20 @@ const SAMPLES: usize = 10;
 
 /// `robots` robots' readings of a turning path, `steps` steps of
 /// `SAMPLES` samples; each sample missing with probability `gap`.
-fn readings(seed: u64, robots: usize, steps: usize, gap: f64) -> (Vec<[f64; 4]>, Vec<Vec<Samples>>) {
+fn readings(
+    seed: u64,
+    robots: usize,
+    steps: usize,
+    gap: f64,
+) -> (Vec<[f64; 4]>, Vec<Vec<Samples>>) {
     let t = PersonParams::default().t;
-    let truth = path(steps * SAMPLES, t, 1.2, |s| if (10.0..14.0).contains(&s) { 0.8 } else { 0.0 }, |_| 0.0);
+    let truth = path(
+        steps * SAMPLES,
+        t,
+        1.2,
+        |s| if (10.0..14.0).contains(&s) { 0.8 } else { 0.0 },
+        |_| 0.0,
+    );
     let mut rng = StdRng::seed_from_u64(seed);
     let sd = PersonParams::default().meas.sqrt();
     let by_robot = (0..robots)
@@ -38,31 +49,46 @@ fn readings(seed: u64, robots: usize, steps: usize, gap: f64) -> (Vec<[f64; 4]>,
 
 /// Every estimate and prediction of `a` and `b`, bit for bit.
 fn same(a: &Filters, b: &Filters) -> bool {
-    Which::ALL.iter().all(|&w| a.bank.estimate(w) == b.bank.estimate(w) && a.bank.predict(w, 5, 10) == b.bank.predict(w, 5, 10))
-        && a.fast.estimate().0 == b.fast.estimate().0
+    Which::ALL.iter().all(|&w| {
+        a.bank.estimate(w) == b.bank.estimate(w)
+            && a.bank.predict(w, 5, 10) == b.bank.predict(w, 5, 10)
+    }) && a.fast.estimate().0 == b.fast.estimate().0
 }
 
 /// One filter fed, for every step before `k`, the readings of `from(s)`'s
 /// robots in agent order, then robot `r`'s own of step `k`.
-fn reference(by_robot: &[Vec<Samples>], r: usize, k: usize, from: impl Fn(usize) -> Vec<usize>) -> Option<Filters> {
+fn reference(
+    by_robot: &[Vec<Samples>],
+    r: usize,
+    k: usize,
+    from: impl Fn(usize) -> Vec<usize>,
+) -> Option<Filters> {
     let p = PersonParams::default();
     let mut f = None;
-    for s in 0..k {
-        let all: Vec<(u16, Samples)> = from(s).into_iter().map(|a| (a as u16, by_robot[a][s].clone())).collect();
+    (0..k).for_each(|s| {
+        let all: Vec<(u16, Samples)> =
+            from(s).into_iter().map(|a| (a as u16, by_robot[a][s].clone())).collect();
         advance(&mut f, &p, FAST, &all);
-    }
+    });
     advance(&mut f, &p, FAST, &[(r as u16, by_robot[r][k].clone())]);
     f
 }
 
 /// Runs robot `r` on what it hears: `links(k)` says whose readings of step
 /// `k - 1` reach it at step `k` (in a scrambled order, as the inbox may).
-fn run(by_robot: &[Vec<Samples>], r: usize, links: impl Fn(usize) -> Vec<usize>) -> Vec<Option<Filters>> {
+fn run(
+    by_robot: &[Vec<Samples>],
+    r: usize,
+    links: impl Fn(usize) -> Vec<usize>,
+) -> Vec<Option<Filters>> {
     let mut me = Shared::new(PersonParams::default(), FAST, r as u16);
     (0..by_robot[r].len())
         .map(|k| {
-            let mut heard: Vec<(u16, Samples)> =
-                if k == 0 { vec![] } else { links(k).into_iter().map(|a| (a as u16, by_robot[a][k - 1].clone())).collect() };
+            let mut heard: Vec<(u16, Samples)> = if k == 0 {
+                vec![]
+            } else {
+                links(k).into_iter().map(|a| (a as u16, by_robot[a][k - 1].clone())).collect()
+            };
             heard.reverse();
             me.step(&heard, by_robot[r][k].clone())
         })
@@ -79,7 +105,9 @@ fn with_every_link_up_each_robot_is_one_filter_on_all_readings() {
                 let want = reference(&by_robot, r, k, |_| vec![0, 1, 2]);
                 match (f, &want) {
                     (Some(f), Some(w)) => assert!(same(f, w), "seed {seed}, robot {r}, step {k}"),
-                    (f, w) => assert_eq!(f.is_some(), w.is_some(), "seed {seed}, robot {r}, step {k}"),
+                    (f, w) => {
+                        assert_eq!(f.is_some(), w.is_some(), "seed {seed}, robot {r}, step {k}")
+                    }
                 }
             }
         }
@@ -129,8 +157,12 @@ fn a_robot_cut_off_goes_on_with_its_own_readings() {
         let (_, by_robot) = readings(seed, 3, 30, 0.1);
         let out = run(&by_robot, 2, |k| if k < c { vec![0, 1] } else { vec![] });
         for (k, f) in out.iter().enumerate().skip(1) {
-            let want = reference(&by_robot, 2, k, |s| if s + 1 < c { vec![0, 1, 2] } else { vec![2] });
-            assert!(same(f.as_ref().expect("started"), want.as_ref().expect("started")), "seed {seed}, step {k}");
+            let want =
+                reference(&by_robot, 2, k, |s| if s + 1 < c { vec![0, 1, 2] } else { vec![2] });
+            assert!(
+                same(f.as_ref().expect("started"), want.as_ref().expect("started")),
+                "seed {seed}, step {k}"
+            );
         }
     }
 }
@@ -161,5 +193,9 @@ fn sharing_lowers_the_position_error() {
         alone_sum += alone;
         shared_sum += shared;
     }
-    eprintln!("position RMS over 20 seeds: alone {:.3} m, shared {:.3} m", alone_sum / 20.0, shared_sum / 20.0);
+    eprintln!(
+        "position RMS over 20 seeds: alone {:.3} m, shared {:.3} m",
+        alone_sum / 20.0,
+        shared_sum / 20.0
+    );
 }
