@@ -176,3 +176,68 @@ fn a_follower_cut_off_goes_on_with_its_own_readings() {
         "robot 2 after the cut {a02} m, before {b02} m from robot 0"
     );
 }
+
+/// The same cut typed live: `swarm ctl isolate 2` in the middle of a
+/// paced run of the team config.
+#[test]
+fn a_follower_cut_live_goes_on_with_its_own_readings() {
+    let out = out_dir("people_team_ctl");
+    let cfg = config("follow-person-team.toml");
+    let args = [
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "240",
+        "--rate",
+        "20",
+    ];
+    let child = swarm(&args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for("step 60", std::time::Duration::from_secs(60), || {
+        last_step(&out) >= 60
+    });
+    let ctl = swarm(&["ctl", out.to_str().unwrap(), "isolate", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        ctl.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ctl.stderr)
+    );
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        plans(&out).len(),
+        3 * 240,
+        "the run goes on: a plan every step for each robot"
+    );
+    let cut = events(&out)
+        .iter()
+        .find(|e| e["event"] == "control" && e["action"] == "isolate")
+        .and_then(|e| e["step"].as_u64())
+        .expect("the isolate event") as u32;
+    assert!((60..200).contains(&cut), "isolated at {cut}");
+    let topology = topology(&out);
+    assert!(links_at(&topology, 240)
+        .iter()
+        .all(|&(a, b)| a != 2 && b != 2));
+    let est = pimm(&out);
+    let (b01, b02) = (
+        spread(&est, 0, 1, SETTLE + 1..=cut - 1),
+        spread(&est, 0, 2, SETTLE + 1..=cut - 1),
+    );
+    let (a01, a02) = (
+        spread(&est, 0, 1, cut + 10..=240),
+        spread(&est, 0, 2, cut + 10..=240),
+    );
+    eprintln!("live cut at {cut}; spread to robot 0 before 1: {b01:.3} m, 2: {b02:.3} m; after 1: {a01:.3} m, 2: {a02:.3} m");
+    assert!(
+        a02 > 1.2 * a01 && a02 > 1.2 * b02,
+        "robot 2 after the cut {a02} m from robot 0 (robot 1 {a01} m, before {b02} m)"
+    );
+}
