@@ -179,13 +179,15 @@ fn effective_step(reply: &str) -> u32 {
     reply.rsplit(' ').next().and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("no step in {reply:?}"))
 }
 
-#[test]
-fn live_page_in_chromium_shows_the_run_and_toggles_a_link() {
-    let base = out_dir("live");
-    let out = base.join("run");
-    let cfg = crate::tools::tools_config();
-    let mut run = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--steps", "400", "--rate", "5", "--live"])
-        .env("SWARM_RUNS_DIR", base.join("registry"))
+/// Starts `swarm run CONFIG --out OUT ARGS --live` (its registry in
+/// `registry`) and returns it with the page's address, read from what
+/// it prints.
+pub fn start_live(config: &Path, out: &Path, registry: &Path, args: &[&str]) -> (Child, String) {
+    let mut command = vec!["run", config.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    command.extend_from_slice(args);
+    command.push("--live");
+    let mut run = swarm(&command)
+        .env("SWARM_RUNS_DIR", registry)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -200,6 +202,15 @@ fn live_page_in_chromium_shows_the_run_and_toggles_a_link() {
         }
     });
     let url = rx.recv_timeout(Duration::from_secs(60)).expect("swarm prints the live view's address");
+    (run, url)
+}
+
+#[test]
+fn live_page_in_chromium_shows_the_run_and_toggles_a_link() {
+    let base = out_dir("live");
+    let out = base.join("run");
+    let cfg = crate::tools::tools_config();
+    let (mut run, url) = start_live(&cfg, &out, &base.join("registry"), &["--steps", "400", "--rate", "5"]);
     assert!(url.starts_with("http://127.0.0.1:"), "{url}");
 
     let browser = Browser::start(&base.join("chromium-profile"));

@@ -2,34 +2,17 @@
 //! person's true position and the following robot's estimates of it, as
 //! targets and their estimates are shown (headless Chromium, as `live`).
 
-use std::io::{BufRead, BufReader};
-use std::process::Stdio;
 use std::time::Duration;
 
 use crate::common::*;
-use crate::live::Browser;
+use crate::live::{start_live, Browser};
 
 #[test]
 fn the_live_page_shows_the_person_and_the_followers_estimate() {
     let base = out_dir("live_people");
     let out = base.join("run");
     let cfg = config("follow-person.toml");
-    let mut run = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--rate", "10", "--live"])
-        .env("SWARM_RUNS_DIR", base.join("registry"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = run.stderr.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            if let Some(url) = line.strip_prefix("swarm: live view at ") {
-                let _ = tx.send(url.trim().to_owned());
-            }
-        }
-    });
-    let url = rx.recv_timeout(Duration::from_secs(60)).expect("swarm prints the live view's address");
+    let (mut run, url) = start_live(&cfg, &out, &base.join("registry"), &["--rate", "10"]);
     let browser = Browser::start(&base.join("chromium-profile"));
     browser.call("POST", "/url", Some(serde_json::json!({ "url": url })));
     wait_for("the person drawn", Duration::from_secs(90), || browser.count("path.person-truth") == 1);

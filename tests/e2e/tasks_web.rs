@@ -7,40 +7,23 @@
 //!
 //! Needs `/usr/bin/chromium` and `/usr/bin/chromedriver` (as `live`).
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::path::Path;
-use std::process::{Child, Stdio};
+use std::process::Child;
 use std::time::Duration;
 
 use record::tasks::{ChoiceRow, DoneRow, PathRow};
 use serde_json::Value;
 
 use crate::common::*;
-use crate::live::Browser;
+use crate::live::{start_live, Browser};
 
 const CONFIG: &str = "tasks-web.toml";
 
 /// Starts a live run and returns it with the page's address.
 fn live_run(config_name: &str, out: &Path, registry: &Path) -> (Child, String) {
-    let cfg = config(config_name);
-    let mut run = swarm(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--rate", "20", "--live"])
-        .env("SWARM_RUNS_DIR", registry)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = run.stderr.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            if let Some(url) = line.strip_prefix("swarm: live view at ") {
-                let _ = tx.send(url.trim().to_owned());
-            }
-        }
-    });
-    let url = rx.recv_timeout(Duration::from_secs(60)).expect("swarm prints the live view's address");
-    (run, url)
+    start_live(&config(config_name), out, registry, &["--rate", "20"])
 }
 
 fn port_of(url: &str) -> u16 {
