@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::common::{config, json, out_dir, robots, run, truth, RecordDir};
+use crate::common::{config, json, out_dir, robots, run, trial_dir, truth, RecordDir};
 
 const CONFIG: &str = "author-diagonal.toml";
 
@@ -78,9 +78,6 @@ fn same_seed_same_record_and_the_truth_is_noisy_and_turns_at_the_edge() {
     assert_ne!((other[9].x, other[9].y), (rows[9].x, rows[9].y));
 }
 
-fn trial(out: &Path, i: usize) -> std::path::PathBuf {
-    out.join(format!("trial-{i:03}"))
-}
 
 #[test]
 fn noise_only_trials_keep_the_geometry_and_redraw_the_noise() {
@@ -97,11 +94,11 @@ fn noise_only_trials_keep_the_geometry_and_redraw_the_noise() {
         (0..3).map(|i| aggregate["trials"][i]["seed"].as_u64().unwrap()).collect();
     assert!(seeds[0] != seeds[1] && seeds[1] != seeds[2] && seeds[0] != seeds[2], "{seeds:?}");
 
-    let first = trial(&out, 0);
+    let first = trial_dir(&out, 0);
     let run0 = json(&first.join("run.json"));
     let truth0 = truth(&first);
     for i in 1..3 {
-        let dir = trial(&out, i);
+        let dir = trial_dir(&out, i);
         let run_i = json(&dir.join("run.json"));
         // The geometry as configured: every path, and so every robot pose.
         assert_eq!(
@@ -128,9 +125,9 @@ fn noise_only_trials_keep_the_geometry_and_redraw_the_noise() {
     let moved = out_dir("author_trials_all");
     run(CONFIG, &moved, &["--trials", "2", "--steps", "3", "--transport", "memory"]);
     assert_eq!(json(&moved.join("aggregate.json"))["vary"], "all");
-    let t0 = truth(&trial(&moved, 0));
+    let t0 = truth(&trial_dir(&moved, 0));
     assert_ne!((t0[0].x, t0[0].y), (40.0, 20.0));
-    assert_ne!(robots(&trial(&moved, 0)), robots(&trial(&moved, 1)));
+    assert_ne!(robots(&trial_dir(&moved, 0)), robots(&trial_dir(&moved, 1)));
     // `--vary` needs `--trials`.
     let cfg = config(CONFIG);
     let usage =

@@ -70,6 +70,19 @@ pub fn run(config_name: &str, out: &Path, extra: &[&str]) -> Output {
     output
 }
 
+/// Where trial `i` of a `--trials` run into `out` is recorded.
+pub fn trial_dir(out: &Path, i: usize) -> PathBuf {
+    out.join(format!("trial-{i:03}"))
+}
+
+/// `swarm run CONFIG --trials N` into a fresh folder named for `test`;
+/// the trials' folders, in order.
+pub fn run_trials(config_name: &str, test: &str, n: usize) -> Vec<PathBuf> {
+    let out = out_dir(test);
+    run(config_name, &out, &["--trials", &n.to_string()]);
+    (0..n).map(|i| trial_dir(&out, i)).collect()
+}
+
 /// Starts `swarm run` in the background.
 pub fn spawn(config_name: &str, out: &Path, extra: &[&str]) -> Child {
     let cfg = config(config_name);

@@ -11,12 +11,9 @@ use orchestrator::report::people::{mean_std, trial, Trial};
 use crate::common::*;
 
 fn trials(config: &str, test: &str) -> Vec<Trial> {
-    let out = out_dir(test);
-    let o = run(config, &out, &["--trials", "10"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    (0..10)
-        .map(|i| {
-            let dir = out.join(format!("trial-{i:03}"));
+    run_trials(config, test, 10)
+        .into_iter()
+        .map(|dir| {
             let plans = plans(&dir);
             assert_eq!(plans.len(), 400, "{}: a plan every step", dir.display());
             assert!(plans.iter().all(|p| p.solve_us > 0));

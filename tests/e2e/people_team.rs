@@ -66,12 +66,9 @@ fn spread(
 }
 
 fn trials(config: &str, test: &str) -> Vec<std::path::PathBuf> {
-    let out = out_dir(test);
-    let o = run(config, &out, &["--trials", "10"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    (0..10)
-        .map(|i| {
-            let dir = out.join(format!("trial-{i:03}"));
+    run_trials(config, test, 10)
+        .into_iter()
+        .map(|dir| {
             assert_eq!(
                 plans(&dir).len(),
                 3 * STEPS as usize,

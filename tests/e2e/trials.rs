@@ -6,7 +6,7 @@ use std::path::Path;
 
 use record::aggregate;
 
-use crate::common::{csv, estimates, json, out_dir, robots, run, swarm, truth, RECORD_FILES};
+use crate::common::{csv, estimates, json, out_dir, robots, run, swarm, trial_dir, truth, RECORD_FILES};
 
 const CONFIG: &str = "ring6-static-hetero.toml";
 const TRIALS: usize = 3;
@@ -33,9 +33,6 @@ fn sd(xs: &[f64]) -> Option<f64> {
         .then(|| (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (xs.len() - 1) as f64).sqrt())
 }
 
-fn trial_dir(out: &Path, i: usize) -> std::path::PathBuf {
-    out.join(format!("trial-{i:03}"))
-}
 
 /// (step, agent or target) -> (x, y).
 fn positions(rows: impl Iterator<Item = (u32, u16, f64, f64)>) -> BTreeMap<(u32, i64), (f64, f64)> {
