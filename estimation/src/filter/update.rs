@@ -82,15 +82,16 @@ pub(crate) fn update_cached(
         sum.add_at(iy * nx + cols.start, map.row(iy, cols));
     };
     let keys: Vec<ObservationKey> = keyed.iter().map(|(k, _)| *k).collect();
+    let alive = span_cells(&need, nx);
     match cache.as_mut() {
         // Past MAX_TERMS a sum may round: sum afresh in the canonical order.
         Some((cache, time)) if keys.len() <= MAX_TERMS => {
-            posterior(pdf, cache.sum(*time, &keys, cells, &need, add), &need)
+            posterior(pdf, cache.sum(*time, &keys, cells, &need, add), &alive)
         }
         _ => {
             let mut sum = LogSum::zeros(cells);
             extend(&mut sum, &mut vec![0..0; need.len()], keys.len(), &[], &need, add);
-            posterior(pdf, &sum, &need)
+            posterior(pdf, &sum, &alive)
         }
     }
 }
@@ -109,8 +110,8 @@ fn alive_spans(prior: &[f64], nx: usize) -> Vec<Range<usize>> {
 }
 
 /// The cells of `spans` (per row of `nx`) as ranges of the whole grid.
-fn span_cells(spans: &[Range<usize>], nx: usize) -> impl Iterator<Item = Range<usize>> + '_ {
-    spans.iter().enumerate().map(move |(iy, s)| iy * nx + s.start..iy * nx + s.end)
+fn span_cells(spans: &[Range<usize>], nx: usize) -> Vec<Range<usize>> {
+    spans.iter().enumerate().map(|(iy, s)| iy * nx + s.start..iy * nx + s.end).collect()
 }
 
 /// Below this total the fast product may have lost precision to
@@ -139,12 +140,11 @@ fn lanes(prior: &[f64], hi: &[f64], lo: &[f64], start: usize, end: usize) -> (f6
 }
 
 /// The largest sum over the alive cells (`-inf` if none is), all of
-/// which are in `spans`.
-fn alive_max(prior: &[f64], sum: &LogSum, spans: &[Range<usize>]) -> f64 {
+/// which are in `alive` (ranges of cells).
+fn alive_max(prior: &[f64], sum: &LogSum, alive: &[Range<usize>]) -> f64 {
     let (hi, lo) = sum.parts();
-    let nx = prior.len() / spans.len().max(1);
     let mut best = f64x4::splat(f64::NEG_INFINITY);
-    for cells in span_cells(spans, nx) {
+    for cells in alive {
         for start in cells.clone().step_by(4) {
             let (_, v, alive) = lanes(prior, hi, lo, start, cells.end);
             // The sums are never NaN (LogSum maps NaN terms to -inf).
@@ -157,14 +157,13 @@ fn alive_max(prior: &[f64], sum: &LogSum, spans: &[Range<usize>]) -> f64 {
 /// `p exp(sum - max)` per cell into `out`, four cells at a time; 0 where
 /// the cell is dead, and where it is more than `-EXP_FLOOR` below the best
 /// (`exp` is 0 there), without its `exp` when all four are.
-fn fast_product(prior: &[f64], sum: &LogSum, max: f64, spans: &[Range<usize>], out: &mut Vec<f64>) {
+fn fast_product(prior: &[f64], sum: &LogSum, max: f64, alive: &[Range<usize>], out: &mut Vec<f64>) {
     let (hi, lo) = sum.parts();
     let splat = f64x4::splat;
     let floor = splat(max + EXP_FLOOR);
-    let nx = prior.len() / spans.len().max(1);
     out.clear();
     out.resize(prior.len(), 0.0);
-    for cells in span_cells(spans, nx) {
+    for cells in alive {
         for start in cells.clone().step_by(4) {
             let (p, v, alive) = lanes(prior, hi, lo, start, cells.end);
             let live = alive & v.simd_gt(floor);
@@ -197,24 +196,25 @@ thread_local! {
 /// best cell; the total says when, and the exact form
 /// `exp(ln p + sum - max)` then takes over.
 ///
-/// `sum` need only hold the cells of `spans`, the prior's alive cells.
-fn posterior(pdf: &mut Pdf, sum: &LogSum, spans: &[Range<usize>]) -> Result<(), Divergence> {
-    let max = alive_max(pdf.as_slice(), sum, spans);
+/// `sum` need only hold the cells of `alive` (ranges of cells that hold
+/// every alive cell of the prior).
+fn posterior(pdf: &mut Pdf, sum: &LogSum, alive: &[Range<usize>]) -> Result<(), Divergence> {
+    let max = alive_max(pdf.as_slice(), sum, alive);
     if max == f64::NEG_INFINITY {
         return Err(Divergence::NoConsistentCell);
     }
-    MASSES.with(|masses| product(pdf, sum, max, spans, &mut masses.borrow_mut()))
+    MASSES.with(|masses| product(pdf, sum, max, alive, &mut masses.borrow_mut()))
 }
 
 fn product(
     pdf: &mut Pdf,
     sum: &LogSum,
     max: f64,
-    spans: &[Range<usize>],
+    alive_cells: &[Range<usize>],
     masses: &mut Vec<f64>,
 ) -> Result<(), Divergence> {
     let alive = |p: f64| p > 0.0; // false for NaN as well as for 0
-    fast_product(pdf.as_slice(), sum, max, spans, masses);
+    fast_product(pdf.as_slice(), sum, max, alive_cells, masses);
     let mut mass = total(masses);
     if !(mass > MIN_FAST_TOTAL && mass.is_finite()) {
         let log_post = pdf.as_slice().iter().zip(sum.values()).map(|(&p, l)| {

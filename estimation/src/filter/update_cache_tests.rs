@@ -89,7 +89,7 @@ fn whole_grid(pdf: &mut Pdf, g: &Grid, set: &[Observation<'_>]) -> Result<(), Di
             sum.add_at(iy * g.nx(), row)
         });
     }
-    posterior(pdf, &sum, &vec![0..g.nx(); g.ny()])
+    posterior(pdf, &sum, &[0..g.cells()])
 }
 
 /// A prior held on a disc (with holes of exact zeros), as a localised
